@@ -1,0 +1,274 @@
+"""Scenario files: TOML validated by pydantic models, every default filled in.
+
+``load_scenario(path)`` returns a :class:`Scenario` (all quantities SI) or raises
+:class:`~uamsim.errors.InputError` naming the file, the field and the problem.
+Quantities may be written in SI or with a unit string (``"1500 ft"``, ``"45 m/s"``).
+"""
+
+from __future__ import annotations
+
+import csv
+from functools import partial
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import tomli_w
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    PrivateAttr,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
+
+from uamsim import units
+from uamsim.errors import InputError
+from uamsim.io import read_toml, write_text
+from uamsim.resources import resolve
+
+
+def _unit(dimension: str, value: Any) -> float:
+    return units.to_si(value, dimension)
+
+
+Length = Annotated[float, BeforeValidator(partial(_unit, "length"))]
+Speed = Annotated[float, BeforeValidator(partial(_unit, "speed"))]
+Duration = Annotated[float, BeforeValidator(partial(_unit, "time"))]
+Angle = Annotated[float, BeforeValidator(partial(_unit, "angle"))]
+
+
+class Section(BaseModel):
+    """Base of every scenario section: unknown fields are errors, assignments re-validated."""
+
+    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+
+
+class Vertiport(Section):
+    name: str
+    x: Length
+    y: Length
+    weight: float = Field(1.0, gt=0)
+
+
+class Layer(Section):
+    """An altitude layer of a layered airspace: flights whose heading is in [min, max) fly in it."""
+
+    heading_min: Angle
+    heading_max: Angle
+    altitude: Length
+
+
+class Airspace(Section):
+    width: Length = Field(50_000.0, gt=0)
+    height: Length | None = Field(None, gt=0)
+    structure: str = "free"
+    layers: list[Layer] = []
+
+    @model_validator(mode="after")
+    def _square(self) -> Airspace:
+        if self.height is None:
+            self.height = self.width
+        return self
+
+
+class Demand(Section):
+    model: Literal["perimeter", "vertiports"] = "perimeter"
+    min_distance: Length = Field(1000.0, ge=0)
+    vertiports: list[Vertiport] = []
+    vertiports_file: str | None = None
+
+    @model_validator(mode="after")
+    def _ports(self, info: ValidationInfo) -> Demand:
+        if self.vertiports_file and not self.vertiports:
+            base = (info.context or {}).get("base")
+            path = Path(self.vertiports_file)
+            if base is not None and not path.is_absolute():
+                path = Path(base) / path
+            self.vertiports = _read_vertiports(path)
+        if self.model == "vertiports" and len(self.vertiports) < 2:
+            raise ValueError("the vertiports demand model needs at least two vertiports")
+        return self
+
+
+def _read_vertiports(path: Path) -> list[Vertiport]:
+    if not path.is_file():
+        raise InputError(path, None, "vertiport file not found")
+    out = []
+    with path.open(newline="", encoding="utf-8") as fh:
+        reader = csv.DictReader(fh)
+        missing = {"name", "x", "y"} - set(reader.fieldnames or [])
+        if missing:
+            raise InputError(path, None, f"missing column(s) {', '.join(sorted(missing))}")
+        for i, row in enumerate(reader, start=2):
+            try:
+                out.append(Vertiport(name=row["name"], x=row["x"], y=row["y"],
+                                     weight=row.get("weight") or 1.0))
+            except ValidationError as exc:
+                err = exc.errors()[0]
+                raise InputError(path, f"line {i}: {err['loc'][0]}", _message(err)) from None
+    return out
+
+
+class Level(Section):
+    """How many flights: a constant number in the system (the original) or a Poisson rate."""
+
+    mode: Literal["density", "poisson"] = "density"
+    n_agents: int = Field(50, gt=0)
+    ramp_time: Duration = Field(1570.0, ge=0)  # ramp-up adds one agent every ramp_time / n_agents
+    departures_per_hour: float = Field(120.0, gt=0)
+    warmup: Duration = Field(0.0, ge=0)  # poisson mode: flights desired before it are not valid
+
+
+class Stop(Section):
+    valid_flights: int | None = Field(100, gt=0)
+    duration: Duration | None = Field(None, gt=0)
+    max_time: Duration = Field(720_000.0, gt=0)  # safeguard: 200 simulated hours
+
+    @model_validator(mode="after")
+    def _some_rule(self) -> Stop:
+        if self.valid_flights is None and self.duration is None:
+            raise ValueError("give valid_flights or duration")
+        return self
+
+
+class MVPOptions(Section):
+    lookahead: Duration | None = Field(None, gt=0)  # ignore intruders whose CPA is later than this
+    ignore_past_cpa: bool = False  # ignore intruders whose closest approach is already past
+    head_on_threshold: Length = Field(10.0, gt=0)
+
+
+class Traffic(Section):
+    dt: Duration = Field(10.0, gt=0)
+    min_separation: Length = Field(500.0, gt=0)
+    sensing_radius: Length = Field(5000.0, gt=0)
+    v_max: Speed = Field(45.0, gt=0)
+    v_min: Speed = Field(0.0, ge=0)
+    goal_tolerance: Length = Field(1000.0, gt=0)
+    nmac_distance: Length = Field(152.4, ge=0)
+    access: str = "free"
+    avoidance: str = "mvp"
+    mvp: MVPOptions = MVPOptions()
+    level: Level = Level()
+    stop: Stop = Stop()
+    record_trajectories: bool = True
+
+    @field_validator("access", "avoidance")
+    @classmethod
+    def _registered(cls, value: str, info: ValidationInfo) -> str:
+        from uamsim.traffic import registry
+
+        names = registry.names(info.field_name)
+        if value not in names:
+            raise ValueError(f"unknown {info.field_name} {value!r} (known: {', '.join(names)})")
+        return value
+
+    @model_validator(mode="after")
+    def _bounds(self) -> Traffic:
+        if self.v_min > self.v_max:
+            raise ValueError(f"v_min ({self.v_min} m/s) is greater than v_max ({self.v_max} m/s)")
+        return self
+
+
+class DilationConfig(Section):
+    """Settings of the dilation stage (owned by uamsim.dilation)."""
+
+    profile: str = "uber_elevate"
+
+
+class VehicleConfig(Section):
+    file: str = "lift_cruise_cora"
+
+
+class EvaluationConfig(Section):
+    """Settings of the performance stage (owned by uamsim.performance)."""
+
+
+class ReportConfig(Section):
+    units: Literal["imperial", "metric"] = "imperial"
+
+
+class Scenario(Section):
+    name: str = "scenario"
+    seed: int = Field(0, ge=0)
+    airspace: Airspace = Airspace()
+    demand: Demand = Demand()
+    traffic: Traffic = Traffic()
+    dilation: DilationConfig = DilationConfig()
+    vehicle: VehicleConfig = VehicleConfig()
+    evaluation: EvaluationConfig = EvaluationConfig()
+    report: ReportConfig = ReportConfig()
+    _source: str | None = PrivateAttr(None)  # path the scenario was read from
+
+    def to_toml(self) -> str:
+        """The resolved scenario (every default filled in) as TOML."""
+        return tomli_w.dumps(_drop_none(self.model_dump(mode="json")))
+
+    def write(self, path: Path) -> None:
+        write_text(self.to_toml(), path)
+
+    @property
+    def source(self) -> str | None:
+        return self._source
+
+    @property
+    def base_dir(self) -> Path | None:
+        """Folder of the scenario file: relative paths in it are relative to this."""
+        return Path(self._source).parent if self._source else None
+
+
+def _drop_none(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {k: _drop_none(v) for k, v in obj.items() if v is not None}
+    if isinstance(obj, list):
+        return [_drop_none(v) for v in obj]
+    return obj
+
+
+def _message(err: dict[str, Any]) -> str:
+    kind, msg = err.get("type", ""), err.get("msg", "")
+    if kind == "extra_forbidden":
+        return "unknown field"
+    if kind == "missing":
+        return "required field is missing"
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    if msg.startswith("Assertion failed, "):
+        msg = msg[len("Assertion failed, "):]
+    return msg
+
+
+def _loc(loc: tuple[Any, ...]) -> str:
+    parts: list[str] = []
+    for item in loc:
+        if isinstance(item, int):
+            parts.append(f"[{item}]")
+        else:
+            parts.append(("." if parts else "") + str(item))
+    return "".join(parts) or "(top level)"
+
+
+def validation_error(path: object, exc: ValidationError) -> InputError:
+    """The first pydantic error as an InputError naming file and dotted field."""
+    err = exc.errors()[0]
+    return InputError(path, _loc(tuple(err["loc"])), _message(err))
+
+
+def scenario_from_dict(data: dict[str, Any], *, source: Path | None = None) -> Scenario:
+    """Validate a scenario given as a dict (as parsed from TOML)."""
+    base = source.parent if source is not None else None
+    try:
+        sc = Scenario.model_validate(data, context={"base": base})
+    except ValidationError as exc:
+        raise validation_error(source or "<scenario>", exc) from None
+    sc._source = str(source) if source is not None else None
+    return sc
+
+
+def load_scenario(path: str | Path | None = None) -> Scenario:
+    """Load a scenario by path or packaged name (``None`` means the packaged ``paper``)."""
+    file = resolve("scenarios", path if path is not None else "paper", file=path)
+    return scenario_from_dict(read_toml(file), source=file)

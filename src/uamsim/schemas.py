@@ -1,0 +1,101 @@
+"""The tables between stages (see DESIGN.md): column names and Arrow types, in one place.
+
+Each stage writes its tables through :func:`conform`, so a column missing or of the wrong
+type is caught where it is made, not three stages later.
+"""
+
+from __future__ import annotations
+
+import pandas as pd
+import pyarrow as pa
+
+F64, I64, I32, STR, BOOL = pa.float64(), pa.int64(), pa.int32(), pa.string(), pa.bool_()
+
+FLIGHTS = pa.schema([
+    ("flight_id", I64),
+    ("origin_x", F64), ("origin_y", F64),
+    ("destination_x", F64), ("destination_y", F64),
+    ("desired_departure", F64),   # s; when the flight asked to take off
+    ("actual_departure", F64),    # s; NaN if it never took off
+    ("arrival", F64),             # s; NaN unless finished
+    ("status", STR),              # finished | cancelled | airborne_at_end | grounded_at_end
+    ("ideal_length", F64),        # m; straight line origin -> destination
+    ("actual_length", F64),       # m; flown path length (NaN if never took off)
+    ("valid", BOOL),              # counted in the steady-state metrics
+    ("layer", I32),               # altitude layer index (0 in a free airspace)
+    ("cruise_altitude", F64),     # m AGL; NaN when the airspace sets none (dilation's default)
+])
+
+#: One row per flight per step. Invariant: each sample's velocity carries the flight to its next
+#: sample (x[k+1] = x[k] + vx[k] * (t[k+1] - t[k])); the last sample is the destination, v = 0.
+TRAJECTORIES = pa.schema([
+    ("flight_id", I64), ("t", F64), ("x", F64), ("y", F64), ("vx", F64), ("vy", F64),
+])
+
+LOS_EVENTS = pa.schema([
+    ("flight_a", I64), ("flight_b", I64),   # flight_a < flight_b
+    ("t_start", F64), ("t_end", F64),       # s; interval closer than the minimum separation
+    ("min_separation", F64),                # m; closest distance in the episode
+])
+
+#: The dilated missions. Within a segment, horizontal speed and vertical speed each vary
+#: linearly in time from their start to their end value (constant accelerations), so
+#: alt_end - alt_start = (vs_start + vs_end) / 2 * (t_end - t_start) and
+#: distance = (speed_start + speed_end) / 2 * (t_end - t_start) for a consistent segment.
+SEGMENTS = pa.schema([
+    ("mission_id", I64),
+    ("seq", I32),                  # 0, 1, 2 ... in flight order
+    ("segment", STR),              # hover_climb ... hover_descent (SEGMENT_KINDS)
+    ("t_start", F64), ("t_end", F64),
+    ("alt_start", F64), ("alt_end", F64),        # m AGL
+    ("speed_start", F64), ("speed_end", F64),    # m/s horizontal (no wind: airspeed)
+    ("vs_start", F64), ("vs_end", F64),          # m/s vertical, positive up
+    ("heading", F64),              # rad, atan2(vy, vx): counter-clockwise from +x (east)
+    ("distance", F64),             # m horizontal ground distance
+    ("x_start", F64), ("y_start", F64), ("x_end", F64), ("y_end", F64),
+    ("flag", STR),                 # "" if kinematically consistent, else why not
+    ("note", STR),                 # adjustments made (e.g. end speed taken from the trajectory)
+])
+
+WAYPOINTS3D = pa.schema([
+    ("mission_id", I64), ("t", F64), ("x", F64), ("y", F64), ("z", F64),
+    ("vx", F64), ("vy", F64), ("vz", F64), ("segment", STR),
+])
+
+TIMESERIES = pa.schema([
+    ("mission_id", I64), ("seq", I32), ("segment", STR), ("t", F64),
+    ("altitude", F64), ("airspeed", F64),
+    ("lift_throttle", F64), ("forward_throttle", F64),
+    ("power", F64), ("current", F64), ("voltage", F64),
+    ("energy", F64), ("soc", F64), ("c_rate", F64),
+])
+
+SEGMENT_RESULTS = pa.schema([
+    ("mission_id", I64), ("seq", I32), ("segment", STR),
+    ("feasible", BOOL), ("reason", STR),          # "" when feasible
+    ("t_fail", F64),                              # s; NaN when feasible
+    ("energy_used", F64), ("max_c_rate", F64),
+    ("max_lift_throttle", F64), ("max_forward_throttle", F64), ("min_voltage", F64),
+])
+
+MISSION_RESULTS = pa.schema([
+    ("mission_id", I64), ("feasible", BOOL),
+    ("first_failed_segment", STR), ("reason", STR),   # "" when feasible
+    ("range", F64), ("energy_used", F64), ("final_voltage", F64), ("final_soc", F64),
+])
+
+SEGMENT_KINDS = (
+    "hover_climb", "transition_climb", "departure_terminal", "accel_climb", "cruise",
+    "decel_descent", "arrival_terminal", "transition_descent", "hover_descent",
+)
+
+
+def conform(df: pd.DataFrame, schema: pa.Schema) -> pa.Table:
+    """Select and cast ``df``'s columns to ``schema`` (extra columns kept after them)."""
+    missing = [n for n in schema.names if n not in df.columns]
+    if missing:
+        raise ValueError(f"table lacks column(s) {missing}")
+    extra = [c for c in df.columns if c not in schema.names]
+    table = pa.Table.from_pandas(df[list(schema.names) + extra], preserve_index=False)
+    fields = list(schema) + [table.schema.field(c) for c in extra]
+    return table.cast(pa.schema(fields))

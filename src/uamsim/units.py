@@ -1,0 +1,81 @@
+"""Unit conversion, in one place: values may be written in SI or as ``"<number> <unit>"``.
+
+Everything inside uamsim is SI (m, s, m/s, kg, W, J, ...). Unit strings appear only at the
+edges: scenario, profile and vehicle files may use them, reports may show them.
+A small table instead of `pint`: the set of units is closed and parsing must stay cheap.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+FT = 0.3048
+MILE = 1609.344
+NMI = 1852.0
+LB = 0.45359237
+
+#: dimension -> unit -> factor to SI
+UNITS: dict[str, dict[str, float]] = {
+    "length": {"m": 1.0, "km": 1000.0, "ft": FT, "mi": MILE, "nmi": NMI},
+    "speed": {
+        "m/s": 1.0,
+        "km/h": 1 / 3.6,
+        "kph": 1 / 3.6,
+        "mph": MILE / 3600.0,
+        "kt": NMI / 3600.0,
+        "kts": NMI / 3600.0,
+        "knot": NMI / 3600.0,
+        "ft/s": FT,
+        "ft/min": FT / 60.0,
+        "fpm": FT / 60.0,
+        "m/min": 1 / 60.0,
+    },
+    "time": {"s": 1.0, "min": 60.0, "h": 3600.0},
+    "mass": {"kg": 1.0, "g": 1e-3, "lb": LB, "lbs": LB},
+    "area": {"m^2": 1.0, "m2": 1.0, "ft^2": FT**2, "ft2": FT**2},
+    "power": {"W": 1.0, "kW": 1e3, "MW": 1e6, "hp": 745.699872},
+    "energy": {"J": 1.0, "kJ": 1e3, "Wh": 3600.0, "kWh": 3.6e6},
+    "voltage": {"V": 1.0},
+    "current": {"A": 1.0},
+    "resistance": {"ohm": 1.0, "mohm": 1e-3},
+    "charge": {"Ah": 3600.0, "mAh": 3.6},
+    "angle": {"rad": 1.0, "deg": math.pi / 180.0},
+    "rate": {"1/s": 1.0, "1/min": 1 / 60.0, "1/h": 1 / 3600.0},
+    "specific_energy": {"J/kg": 1.0, "Wh/kg": 3600.0},
+    "angular_speed": {"rad/s": 1.0, "rpm": 2 * math.pi / 60.0},
+}
+
+_QUANTITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(\S.*?)?\s*$")
+
+
+def to_si(value: object, dimension: str) -> float:
+    """Convert a number (already SI) or a ``"<number> <unit>"`` string to SI.
+
+    Raises ValueError with a readable message on anything else.
+    """
+    table = UNITS[dimension]
+    if isinstance(value, bool):
+        raise ValueError(f"expected a {dimension}, got a boolean")
+    if isinstance(value, int | float):
+        return float(value)
+    if not isinstance(value, str):
+        raise ValueError(f"expected a {dimension} (number or '<number> <unit>')")
+    m = _QUANTITY.match(value)
+    if not m:
+        raise ValueError(f"cannot read {value!r} as a {dimension} (write e.g. '1500 ft')")
+    number, unit = float(m.group(1)), (m.group(2) or "").strip()
+    if not unit:
+        return number
+    if unit not in table:
+        known = ", ".join(table)
+        raise ValueError(f"unknown {dimension} unit {unit!r} in {value!r} (known: {known})")
+    return number * table[unit]
+
+
+def from_si(value: float, unit: str) -> float:
+    """Express an SI value in ``unit`` (for reports)."""
+    for table in UNITS.values():
+        if unit in table:
+            return value / table[unit]
+    raise ValueError(f"unknown unit {unit!r}")
