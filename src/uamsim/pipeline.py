@@ -8,6 +8,7 @@ All stages are checked before anything is written, so bad input leaves no run di
 from __future__ import annotations
 
 import importlib
+import json
 import time
 from pathlib import Path
 from types import ModuleType
@@ -15,6 +16,7 @@ from typing import Any
 
 from rich.console import Console
 
+from uamsim.io import write_json
 from uamsim.scenario import Scenario
 
 #: stage name -> module implementing check() and run(), in pipeline order
@@ -38,10 +40,16 @@ def run_pipeline(sc: Scenario, run_dir: Path, stages: list[str],
     run_dir = Path(run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
     sc.write(run_dir / "scenario.toml")
-    summaries: dict[str, Any] = {"timings": {}}
+    summary_path = run_dir / "summary.json"
+    summaries: dict[str, Any] = {}
+    if summary_path.is_file():  # a stage re-run on an existing run keeps the others' summaries
+        summaries = json.loads(summary_path.read_text(encoding="utf-8"))
+    summaries.update(scenario=sc.name, seed=sc.seed)
+    summaries.setdefault("timings", {})
     for name, mod in modules:
         t0 = time.perf_counter()
         summaries[name] = mod.run(sc, run_dir, console)
         summaries["timings"][name] = time.perf_counter() - t0
+        write_json(summaries, summary_path)  # after every stage: a later failure keeps it
     console.print(f"run directory: {run_dir}")
     return summaries

@@ -1,0 +1,5 @@
+"""Traffic: the 2D UTM simulator (demand, access control, avoidance, separation, metrics)."""
+
+from uamsim.traffic.simulator import TrafficResult, simulate
+
+__all__ = ["TrafficResult", "simulate"]

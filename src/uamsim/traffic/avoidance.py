@@ -1,0 +1,111 @@
+"""Reactive collision avoidance: the velocity each airborne agent flies next step.
+
+Every resolver has the signature
+``resolve(p, v, vd, own, intr, params) -> v_new`` where ``p``, ``v``, ``vd`` are (n, 2) arrays of
+positions, current and desired velocities, and ``own``/``intr`` index the directed pairs
+(ownship, intruder) within the sensing radius, found by a k-d tree (never an n x n matrix).
+Speed bounds [v_min, v_max] are applied by the simulator after the resolver.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from uamsim.traffic.registry import register
+
+
+@dataclass(frozen=True)
+class AvoidanceParams:
+    min_separation: float
+    sensing_radius: float
+    lookahead: float | None = None
+    ignore_past_cpa: bool = False
+    head_on_threshold: float = 10.0
+
+
+@register("avoidance", "straight")
+def straight(p: np.ndarray, v: np.ndarray, vd: np.ndarray, own: np.ndarray, intr: np.ndarray,
+             params: AvoidanceParams) -> np.ndarray:
+    """No avoidance: every agent flies its desired velocity."""
+    return vd.copy()
+
+
+def mvp_pair_corrections(dp: np.ndarray, dv: np.ndarray,
+                         params: AvoidanceParams) -> np.ndarray:
+    """MVP velocity correction of the ownship for each (ownship, intruder) pair.
+
+    Modified Voltage Potential as in Ramee & Mavris (SciTech 2021) after Eby (1994); see
+    shared/reference/utm_simulator.md. ``dp = p_own - p_intr``, ``dv = vd_own - v_intr``.
+    The closest point of approach (CPA) is computed for straight-line motion; the ownship is
+    pushed along the CPA miss vector just enough for the miss distance to reach 1.1 R.
+    Head-on encounters (miss distance <= threshold) are pushed to the left of the line of
+    sight, so both agents of a symmetric pair turn the same way relative to themselves.
+    Options (off in the original): ``lookahead`` ignores CPAs further ahead than it;
+    ``ignore_past_cpa`` ignores intruders whose CPA is already past.
+    """
+    R = params.min_separation
+    Rp = 1.1 * R
+    dist = np.hypot(dp[:, 0], dp[:, 1])
+    dv2 = np.einsum("ij,ij->i", dv, dv)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        tcpa = np.where(dv2 > 0.0, -np.einsum("ij,ij->i", dp, dv) / dv2, 0.0)
+    dcpa = dp + dv * tcpa[:, None]
+    h = np.hypot(dcpa[:, 0], dcpa[:, 1])
+    active = (h < R) & (dist <= params.sensing_radius) & (dist > 0.0)
+    if params.ignore_past_cpa:
+        active &= tcpa > 0.0
+    if params.lookahead is not None:
+        active &= tcpa <= params.lookahead
+    out = np.zeros_like(dp)
+    if not active.any():
+        return out
+    dp, dcpa, h, tcpa, dist = dp[active], dcpa[active], h[active], tcpa[active], dist[active]
+    thr = params.head_on_threshold
+    head_on = h <= thr
+    if head_on.any():
+        # 'thr' metres perpendicular to the line of sight, always rotated +90 degrees
+        perp = np.stack([-dp[:, 1], dp[:, 0]], axis=1) * (thr / dist)[:, None]
+        dcpa = np.where(head_on[:, None], perp, dcpa)
+        h = np.where(head_on, thr, h)
+    far = dist > Rp
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ang = np.arcsin(np.clip(Rp / dist, -1, 1)) - np.arcsin(np.clip(h / dist, -1, 1))
+        needed = np.where(far, Rp / np.cos(ang) - h, np.where(tcpa > 0.0, Rp - h, 0.0))
+        t_abs = np.abs(tcpa)
+        scale = np.where(t_abs > 1e-9, needed / (t_abs * h), 0.0)
+    out[active] = dcpa * scale[:, None]
+    return out
+
+
+@register("avoidance", "mvp")
+def mvp(p: np.ndarray, v: np.ndarray, vd: np.ndarray, own: np.ndarray, intr: np.ndarray,
+        params: AvoidanceParams) -> np.ndarray:
+    """MVP resolution summed over all intruders: v = vd + sum_i dV_i (see mvp_pair_corrections)."""
+    if own.size == 0:
+        return vd.copy()
+    dv_pairs = mvp_pair_corrections(p[own] - p[intr], vd[own] - v[intr], params)
+    n = len(p)
+    out = vd.copy()
+    out[:, 0] += np.bincount(own, weights=dv_pairs[:, 0], minlength=n)
+    out[:, 1] += np.bincount(own, weights=dv_pairs[:, 1], minlength=n)
+    return out
+
+
+def clamp_speed(v: np.ndarray, vd: np.ndarray, v_min: float, v_max: float) -> np.ndarray:
+    """Scale each velocity so its speed lies in [v_min, v_max]; heading changes at once.
+
+    A zero velocity with v_min > 0 takes the direction of the desired velocity.
+    """
+    speed = np.hypot(v[:, 0], v[:, 1])
+    target = np.clip(speed, v_min, v_max)
+    out = v.copy()
+    moving = speed > 0.0
+    out[moving] *= (target[moving] / speed[moving])[:, None]
+    if v_min > 0.0 and (~moving).any():
+        dspeed = np.hypot(vd[~moving, 0], vd[~moving, 1])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            unit = np.where(dspeed[:, None] > 0, vd[~moving] / dspeed[:, None], 0.0)
+        out[~moving] = unit * v_min
+    return out

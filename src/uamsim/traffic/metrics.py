@@ -1,0 +1,61 @@
+"""Safety and efficiency metrics of a traffic run, on the valid (steady-state) flights.
+
+Definitions follow Ramee & Mavris (SciTech 2021), shared/reference/utm_simulator.md:
+- LoS episodes counted when at least one of the two flights is valid; severity = 1 - d_min/R.
+- NMAC: an LoS episode with d_min <= nmac_distance (152.4 m = 500 ft by default).
+- Rates per flight hour divide by the airborne hours of the valid flights (finished flights
+  up to arrival, others up to the end of the run).
+- Throughput: valid flights finished per minute, 60 N / (last arrival - t0).
+- Time efficiency: (ideal length / v_max) / (arrival - desired departure), finished valid flights.
+- Length ratio: actual path length / straight-line length; ground delay: actual - desired departure.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+
+def _mean(x: pd.Series | np.ndarray) -> float:
+    x = np.asarray(x, dtype=float)
+    return float(x.mean()) if x.size else float("nan")
+
+
+def traffic_metrics(flights: pd.DataFrame, los: pd.DataFrame, *, min_separation: float,
+                    nmac_distance: float, v_max: float, t0: float, t_end: float) -> dict:
+    """The metrics dict (flat, JSON-friendly) of one run."""
+    valid = flights[flights["valid"]]
+    fin = valid[valid["status"] == "finished"]
+    flew = valid[valid["actual_departure"].notna()]
+    end = flew["arrival"].where(flew["arrival"].notna(), t_end)
+    hours = float((end - flew["actual_departure"]).sum()) / 3600.0
+    valid_ids = set(valid["flight_id"].tolist())
+    ev = los[los["flight_a"].isin(valid_ids) | los["flight_b"].isin(valid_ids)]
+    n_los = len(ev)
+    n_nmac = int((ev["min_separation"] <= nmac_distance).sum())
+    span = (float(fin["arrival"].max()) - t0) if len(fin) else float("nan")
+    return {
+        "flights_created": int(len(flights)),
+        "finished": int((flights["status"] == "finished").sum()),
+        "valid_flights": int(len(valid)),
+        "valid_finished": int(len(fin)),
+        "airborne_at_end": int((flights["status"] == "airborne_at_end").sum()),
+        "grounded_at_end": int((flights["status"] == "grounded_at_end").sum()),
+        "cancelled": int((flights["status"] == "cancelled").sum()),
+        "cancelled_share": float((valid["status"] == "cancelled").mean()) if len(valid) else 0.0,
+        "flight_hours": hours,
+        "los_count": n_los,
+        "los_per_flight_hour": n_los / hours if hours > 0 else float("nan"),
+        "los_mean_severity": _mean(1.0 - ev["min_separation"] / min_separation),
+        "nmac_count": n_nmac,
+        "nmac_per_flight_hour": n_nmac / hours if hours > 0 else float("nan"),
+        "throughput_per_min": 60.0 * len(fin) / span if span and span > 0 else float("nan"),
+        "time_efficiency": _mean((fin["ideal_length"] / v_max)
+                                 / (fin["arrival"] - fin["desired_departure"])),
+        "length_ratio": _mean(fin["actual_length"] / fin["ideal_length"]),
+        "ground_delay_mean": _mean(fin["actual_departure"] - fin["desired_departure"]),
+        "ground_delay_max": float((fin["actual_departure"] - fin["desired_departure"]).max())
+        if len(fin) else float("nan"),
+        "t0": float(t0),
+        "t_end": float(t_end),
+    }

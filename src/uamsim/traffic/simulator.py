@@ -1,0 +1,306 @@
+"""The 2D agent-based UTM simulation loop (fixed time step), vectorized over agents.
+
+After Ramee & Mavris, "Development of a framework to compare low-altitude unmanned air traffic
+management systems" (AIAA SciTech 2021), as described in shared/reference/utm_simulator.md.
+State is a struct of NumPy arrays; neighbours come from a k-d tree (scipy cKDTree), so a step
+costs O(N log N + pairs), never O(N^2). Each step:
+
+1. waiting agents ask access control whether they may take off;
+2. every airborne agent computes its next velocity from the same snapshot (avoidance);
+3. all agents move p <- p + v dt (losses of separation are found in closed form along it);
+4. arrived agents (within the goal tolerance) are removed, new agents are created;
+5. the stop rule is tested.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+from scipy.spatial import cKDTree
+
+from uamsim.scenario import Scenario
+from uamsim.schemas import FLIGHTS, LOS_EVENTS, TRAJECTORIES
+from uamsim.traffic import registry
+from uamsim.traffic.avoidance import AvoidanceParams, clamp_speed
+from uamsim.traffic.demand import draw_od
+from uamsim.traffic.metrics import traffic_metrics
+from uamsim.traffic.separation import EpisodeTracker, step_los
+
+WAITING, AIRBORNE, FINISHED, CANCELLED = 0, 1, 2, 3
+_STATUS = {WAITING: "grounded_at_end", AIRBORNE: "airborne_at_end", FINISHED: "finished",
+           CANCELLED: "cancelled"}
+
+Progress = Callable[[float, int, int], None]  # (t, valid finished, flights created)
+
+
+@dataclass
+class TrafficResult:
+    """The traffic stage's tables (pandas) and the time markers of the run."""
+
+    flights: pd.DataFrame
+    trajectories: pd.DataFrame
+    los_events: pd.DataFrame
+    t_end: float
+    t_density: float | None
+    t0: float
+    steps: int
+    metrics: dict = field(default_factory=dict)
+
+
+class _Flights:
+    """Every flight ever created, as growing columns indexed by flight id."""
+
+    def __init__(self, capacity: int = 1024) -> None:
+        self.n = 0
+        self._cap = 0
+        self.cols: dict[str, np.ndarray] = {}
+        self._spec = {"orig": (2, float), "dest": (2, float), "desired": (0, float),
+                      "departed": (0, float), "arrival": (0, float), "status": (0, np.int8),
+                      "length": (0, float), "layer": (0, np.int32), "valid": (0, bool)}
+        self._grow(capacity)
+
+    def _grow(self, cap: int) -> None:
+        for name, (width, dtype) in self._spec.items():
+            shape = (cap, width) if width else (cap,)
+            new = np.full(shape, np.nan) if dtype is float else np.zeros(shape, dtype=dtype)
+            if name in self.cols:
+                new[: self.n] = self.cols[name][: self.n]
+            self.cols[name] = new
+        self._cap = cap
+
+    def add(self, orig: np.ndarray, dest: np.ndarray, desired: np.ndarray,
+            layer: np.ndarray) -> np.ndarray:
+        k = len(orig)
+        while self.n + k > self._cap:
+            self._grow(self._cap * 2)
+        ids = np.arange(self.n, self.n + k)
+        c = self.cols
+        c["orig"][ids], c["dest"][ids], c["desired"][ids] = orig, dest, desired
+        c["status"][ids], c["length"][ids], c["layer"][ids] = WAITING, 0.0, layer
+        self.n += k
+        return ids
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.cols[name][: self.n]
+
+
+class Simulation:
+    """One traffic simulation; call :meth:`run` once."""
+
+    def __init__(self, sc: Scenario, progress: Progress | None = None) -> None:
+        self.sc = sc
+        tr = sc.traffic
+        self.dt = tr.dt
+        self.R = tr.min_separation
+        self.rng = np.random.default_rng(np.random.SeedSequence([sc.seed, 0x7AFF1C]))
+        self.access = registry.get("access", tr.access)
+        self.avoid = registry.get("avoidance", tr.avoidance)
+        self.structure = registry.get("structure", sc.airspace.structure)
+        self.params = AvoidanceParams(
+            min_separation=self.R, sensing_radius=tr.sensing_radius,
+            lookahead=tr.mvp.lookahead, ignore_past_cpa=tr.mvp.ignore_past_cpa,
+            head_on_threshold=tr.mvp.head_on_threshold)
+        # pairs that can come within R during a step must be found even if beyond sensing
+        self.pair_radius = max(tr.sensing_radius, self.R + 2 * tr.v_max * self.dt)
+        self.progress = progress
+        self.f = _Flights()
+        self.air = np.zeros(0, dtype=np.int64)  # flight ids of airborne agents
+        self.p = np.zeros((0, 2))
+        self.v = np.zeros((0, 2))
+        self.waiting = np.zeros(0, dtype=np.int64)  # flight ids, creation order
+        self.episodes = EpisodeTracker()
+        self.traj: list[tuple[np.ndarray, ...]] = []
+        self.t = 0.0
+        self.steps = 0
+        self.t_density: float | None = None
+        self.t0 = tr.level.warmup if tr.level.mode == "poisson" else np.inf
+        self._old_left = -1  # agents created before t_density still in the system
+        self.valid_finished = 0
+        self._next_poisson = 0.0
+
+    # ---------------------------------------------------------------- demand
+    def _create(self, k: int, desired: np.ndarray) -> None:
+        if k <= 0:
+            return
+        o, d = draw_od(self.sc, k, self.rng)
+        layer = self.structure(o, d, self.sc.airspace.layers)
+        ids = self.f.add(o, d, desired, layer)
+        self.f.cols["valid"][ids] = desired >= self.t0
+        self.waiting = np.concatenate([self.waiting, ids])
+
+    def _spawn(self) -> None:
+        lvl = self.sc.traffic.level
+        if lvl.mode == "density":
+            # ramp-up: one agent every ramp_time / n until n are in the system, then every
+            # finished agent is replaced at once, so the count stays at n
+            n = lvl.n_agents
+            interval = lvl.ramp_time / n
+            target = n if interval == 0 else min(n, int(np.floor(self.t / interval + 1e-9)) + 1)
+            in_system = self.air.size + self.waiting.size
+            k = max(target - in_system, 0)
+            self._create(k, np.full(k, self.t))
+            if self.t_density is None and in_system + k >= n:
+                self.t_density = self.t
+                self._old_left = in_system + k
+        else:
+            rate = lvl.departures_per_hour / 3600.0
+            times = []
+            while self._next_poisson <= self.t:
+                times.append(self._next_poisson)
+                self._next_poisson += self.rng.exponential(1.0 / rate)
+            self._create(len(times), np.asarray(times))
+
+    # ---------------------------------------------------------------- loop
+    def _take_off(self, tree: cKDTree | None) -> None:
+        if self.waiting.size == 0:
+            return
+        origins = self.f["orig"][self.waiting]
+        ok = self.access(origins, tree, self.R)
+        go = self.waiting[ok]
+        if go.size:
+            self.waiting = self.waiting[~ok]
+            self.f.cols["departed"][go] = self.t
+            self.f.cols["status"][go] = AIRBORNE
+            self.air = np.concatenate([self.air, go])
+            self.p = np.concatenate([self.p, self.f["orig"][go]])
+            self.v = np.concatenate([self.v, np.zeros((go.size, 2))])
+
+    def _desired(self) -> np.ndarray:
+        to_goal = self.f["dest"][self.air] - self.p
+        d = np.hypot(to_goal[:, 0], to_goal[:, 1])
+        speed = np.minimum(self.sc.traffic.v_max, d / self.dt)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(d[:, None] > 0, to_goal * (speed / d)[:, None], 0.0)
+
+    def step(self, tree: cKDTree | None) -> cKDTree | None:
+        """Advance one time step; returns the k-d tree of the new airborne positions."""
+        tr = self.sc.traffic
+        self._take_off(tree)
+        n = self.air.size
+        if n:
+            vd = self._desired()
+            tree_now = cKDTree(self.p) if n > 1 else None
+            pairs = (tree_now.query_pairs(self.pair_radius, output_type="ndarray")
+                     if tree_now is not None else np.zeros((0, 2), dtype=np.int64))
+            if len(pairs):
+                layer = self.f["layer"][self.air]
+                pairs = pairs[layer[pairs[:, 0]] == layer[pairs[:, 1]]]
+            own = np.concatenate([pairs[:, 0], pairs[:, 1]])
+            intr = np.concatenate([pairs[:, 1], pairs[:, 0]])
+            v_new = self.avoid(self.p, self.v, vd, own, intr, self.params)
+            v_new = clamp_speed(v_new, vd, tr.v_min, tr.v_max)
+            self.v = v_new
+            if tr.record_trajectories:
+                self.traj.append((self.air.copy(), np.full(n, self.t), self.p[:, 0].copy(),
+                                  self.p[:, 1].copy(), v_new[:, 0].copy(), v_new[:, 1].copy()))
+            i, j = pairs[:, 0], pairs[:, 1]
+            los, t1, t2, dmin = step_los(self.p[i] - self.p[j], v_new[i] - v_new[j],
+                                         self.dt, self.R)
+            self.episodes.update(self.air[i[los]], self.air[j[los]], self.t + t1[los],
+                                 self.t + t2[los], dmin[los], self.t)
+            self.p = self.p + v_new * self.dt
+            self.f.cols["length"][self.air] += np.hypot(v_new[:, 0], v_new[:, 1]) * self.dt
+        self.t += self.dt
+        self.steps += 1
+        self._arrive()
+        self._spawn()
+        return cKDTree(self.p) if self.air.size else None
+
+    def _arrive(self) -> None:
+        if self.air.size == 0:
+            return
+        dest = self.f["dest"][self.air]
+        gap = dest - self.p
+        d = np.hypot(gap[:, 0], gap[:, 1])
+        done = d < self.sc.traffic.goal_tolerance
+        if not done.any():
+            return
+        ids, pd_, dd, gd = self.air[done], self.p[done], d[done], gap[done]
+        tau = dd / self.sc.traffic.v_max  # arrival extrapolated at full speed (as the original)
+        if self.sc.traffic.record_trajectories:
+            with np.errstate(invalid="ignore", divide="ignore"):
+                vf = np.where(tau[:, None] > 0, gd / tau[:, None], 0.0)
+            self.traj.append((ids, np.full(ids.size, self.t), pd_[:, 0], pd_[:, 1],
+                              vf[:, 0], vf[:, 1]))
+            last = tau > 0
+            self.traj.append((ids[last], self.t + tau[last], dest[done][last, 0],
+                              dest[done][last, 1], np.zeros(last.sum()), np.zeros(last.sum())))
+        c = self.f.cols
+        c["arrival"][ids] = self.t + tau
+        c["status"][ids] = FINISHED
+        c["length"][ids] += dd
+        self.valid_finished += int(c["valid"][ids].sum())
+        if self._old_left > 0:
+            self._old_left -= int((c["desired"][ids] <= self.t_density).sum())
+        keep = ~done
+        self.air, self.p, self.v = self.air[keep], self.p[keep], self.v[keep]
+        if self._old_left == 0 and not np.isfinite(self.t0):
+            self.t0 = self.t  # every agent now present was created after t_density
+            self._old_left = -1
+
+    def _stop(self) -> bool:
+        stop = self.sc.traffic.stop
+        if stop.valid_flights is not None and self.valid_finished >= stop.valid_flights:
+            return True
+        if stop.duration is not None and self.t >= stop.duration - 1e-9:
+            return True
+        return self.t >= stop.max_time
+
+    def run(self) -> TrafficResult:
+        """Simulate until the stop rule holds; return the tables."""
+        self._spawn()
+        tree = None
+        while not self._stop():
+            tree = self.step(tree)
+            if self.progress is not None:
+                self.progress(self.t, self.valid_finished, self.f.n)
+        return self._result()
+
+    # ---------------------------------------------------------------- output
+    def _result(self) -> TrafficResult:
+        f = self.f
+        status = f["status"]
+        departed = f["departed"]
+        length = np.where(np.isnan(departed), np.nan, f["length"])
+        flights = pd.DataFrame({
+            "flight_id": np.arange(f.n, dtype=np.int64),
+            "origin_x": f["orig"][:, 0], "origin_y": f["orig"][:, 1],
+            "destination_x": f["dest"][:, 0], "destination_y": f["dest"][:, 1],
+            "desired_departure": f["desired"], "actual_departure": departed,
+            "arrival": f["arrival"],
+            "status": pd.Series(status).map(_STATUS).astype(str).to_numpy(),
+            "ideal_length": np.hypot(*(f["dest"] - f["orig"]).T),
+            "actual_length": length, "valid": f["valid"].copy(),
+            "layer": f["layer"].copy(),
+            "cruise_altitude": self._cruise_altitude(f["layer"]),
+        })
+        if self.traj:
+            cols = [np.concatenate(c) for c in zip(*self.traj, strict=True)]
+        else:
+            cols = [np.zeros(0, dtype=np.int64)] + [np.zeros(0)] * 5
+        traj = pd.DataFrame(dict(zip(TRAJECTORIES.names, cols, strict=True)))
+        traj = traj.sort_values(["flight_id", "t"], kind="stable", ignore_index=True)
+        los = self.episodes.finish()[LOS_EVENTS.names]
+        tr = self.sc.traffic
+        metrics = traffic_metrics(flights, los, min_separation=tr.min_separation,
+                                  nmac_distance=tr.nmac_distance, v_max=tr.v_max,
+                                  t0=float(self.t0), t_end=self.t)
+        metrics.update(steps=self.steps, t_density=self.t_density)
+        return TrafficResult(
+            flights=flights[FLIGHTS.names], trajectories=traj, los_events=los, t_end=self.t,
+            t_density=self.t_density, t0=float(self.t0), steps=self.steps, metrics=metrics)
+
+    def _cruise_altitude(self, layer: np.ndarray) -> np.ndarray:
+        layers = self.sc.airspace.layers
+        if not layers or self.sc.airspace.structure == "free":
+            return np.full(layer.shape, np.nan)
+        alt = np.array([ly.altitude for ly in layers])
+        return alt[layer]
+
+
+def simulate(sc: Scenario, progress: Progress | None = None) -> TrafficResult:
+    """Run the traffic simulation of a scenario; tables as pandas DataFrames."""
+    return Simulation(sc, progress).run()

@@ -1,0 +1,73 @@
+"""The traffic stage of the pipeline: simulate, write the tables, print the metrics."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from uamsim.io import write_table
+from uamsim.scenario import Scenario
+from uamsim.schemas import FLIGHTS, LOS_EVENTS, TRAJECTORIES, conform
+from uamsim.traffic.simulator import TrafficResult, simulate
+
+METRIC_LABELS = {
+    "finished": ("flights finished", "{:d}"),
+    "valid_finished": ("valid flights finished", "{:d}"),
+    "airborne_at_end": ("airborne at end", "{:d}"),
+    "grounded_at_end": ("waiting on the ground at end", "{:d}"),
+    "flight_hours": ("valid flight hours", "{:.1f}"),
+    "los_count": ("losses of separation", "{:d}"),
+    "los_per_flight_hour": ("LoS per flight hour", "{:.3f}"),
+    "los_mean_severity": ("mean LoS severity", "{:.3f}"),
+    "nmac_count": ("NMAC", "{:d}"),
+    "nmac_per_flight_hour": ("NMAC per flight hour", "{:.3f}"),
+    "throughput_per_min": ("throughput (flights/min)", "{:.3f}"),
+    "time_efficiency": ("time efficiency", "{:.3f}"),
+    "length_ratio": ("length ratio", "{:.3f}"),
+    "ground_delay_mean": ("mean ground delay (s)", "{:.1f}"),
+}
+
+
+def check(sc: Scenario) -> None:
+    """Everything the traffic stage needs is in the validated scenario."""
+
+
+def metrics_table(metrics: dict, title: str = "Traffic (valid flights)") -> Table:
+    """A rich table of the traffic metrics."""
+    table = Table(title=title)
+    table.add_column("metric")
+    table.add_column("value", justify="right")
+    for key, (label, fmt) in METRIC_LABELS.items():
+        value = metrics.get(key)
+        text = "n/a" if value is None or value != value else fmt.format(value)
+        table.add_row(label, text)
+    return table
+
+
+def write_result(result: TrafficResult, run_dir: Path) -> None:
+    """Write the traffic tables into a run directory (atomically)."""
+    write_table(conform(result.flights, FLIGHTS), run_dir / "flights.parquet")
+    write_table(conform(result.trajectories, TRAJECTORIES), run_dir / "trajectories.parquet")
+    write_table(conform(result.los_events, LOS_EVENTS), run_dir / "los_events.parquet")
+
+
+def run(sc: Scenario, run_dir: Path, console: Console) -> dict:
+    """Simulate the scenario's traffic into ``run_dir``; returns the metrics."""
+    stop = sc.traffic.stop
+    by_flights = stop.valid_flights is not None
+    total = stop.valid_flights if by_flights else stop.duration
+    with Progress(TextColumn("traffic"), BarColumn(), TextColumn("{task.description}"),
+                  TimeElapsedColumn(), console=console, transient=True) as bar:
+        task = bar.add_task("", total=total)
+
+        def progress(t: float, valid_finished: int, created: int) -> None:
+            bar.update(task, completed=valid_finished if by_flights else t,
+                       description=f"t = {t:,.0f} s, {valid_finished} valid finished")
+
+        result = simulate(sc, progress)
+    write_result(result, run_dir)
+    console.print(metrics_table(result.metrics))
+    return result.metrics
