@@ -44,6 +44,7 @@ UNITS: dict[str, dict[str, float]] = {
     "rate": {"1/s": 1.0, "1/min": 1 / 60.0, "1/h": 1 / 3600.0},
     "specific_energy": {"J/kg": 1.0, "Wh/kg": 3600.0},
     "angular_speed": {"rad/s": 1.0, "rpm": 2 * math.pi / 60.0},
+    "force": {"N": 1.0, "kN": 1e3, "lbf": LB * 9.80665},
 }
 
 _QUANTITY = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(\S.*?)?\s*$")
