@@ -1,0 +1,103 @@
+"""Reading a run directory for the report: whatever tables exist, checked against the schemas.
+
+A run may hold only some stages' tables (a traffic-only run, a run that failed in stage 3):
+the report uses what is there and says which stages are missing.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from uamsim import schemas
+from uamsim.errors import InputError
+
+#: table name -> (schema, stage that writes it)
+TABLES: dict[str, tuple[pa.Schema, str]] = {
+    "flights": (schemas.FLIGHTS, "traffic"),
+    "trajectories": (schemas.TRAJECTORIES, "traffic"),
+    "los_events": (schemas.LOS_EVENTS, "traffic"),
+    "segments": (schemas.SEGMENTS, "dilation"),
+    "timeseries": (schemas.TIMESERIES, "evaluation"),
+    "segment_results": (schemas.SEGMENT_RESULTS, "evaluation"),
+    "mission_results": (schemas.MISSION_RESULTS, "evaluation"),
+}
+STAGES: tuple[str, ...] = ("traffic", "dilation", "evaluation")
+
+
+@dataclass
+class RunTables:
+    """The tables of one run directory; a table the run lacks is ``None``."""
+
+    run_dir: Path
+    flights: pd.DataFrame | None = None
+    trajectories: pd.DataFrame | None = None
+    los_events: pd.DataFrame | None = None
+    segments: pd.DataFrame | None = None
+    timeseries: pd.DataFrame | None = None
+    segment_results: pd.DataFrame | None = None
+    mission_results: pd.DataFrame | None = None
+    summary: dict[str, Any] = field(default_factory=dict)
+    scenario_text: str = ""
+
+    def has(self, *names: str) -> bool:
+        """True when every named table is present."""
+        return all(getattr(self, n) is not None for n in names)
+
+    @property
+    def present(self) -> list[str]:
+        return [n for n in TABLES if getattr(self, n) is not None]
+
+    @property
+    def missing_stages(self) -> list[str]:
+        """Stages none of whose tables are present, in pipeline order."""
+        have = {TABLES[n][1] for n in self.present}
+        return [s for s in STAGES if s not in have]
+
+    @property
+    def missing_tables(self) -> list[str]:
+        return [n for n in TABLES if getattr(self, n) is None]
+
+
+def read_checked(path: Path, schema: pa.Schema) -> pd.DataFrame:
+    """Read one table; an unreadable file or a missing column is an InputError naming it."""
+    try:
+        table = pq.read_table(path)
+    except (pa.ArrowException, OSError) as exc:
+        raise InputError(path, None, f"not a readable Parquet table: {exc}") from None
+    missing = [n for n in schema.names if n not in table.column_names]
+    if missing:
+        raise InputError(path, missing[0], "column missing (the table does not follow "
+                         "uamsim.schemas)")
+    return table.to_pandas()
+
+
+def load_run(run_dir: Path) -> RunTables:
+    """Every stage table present in ``run_dir``, plus summary.json and scenario.toml text."""
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        raise InputError(run_dir, None, "run directory not found")
+    run = RunTables(run_dir=run_dir)
+    for name, (schema, _) in TABLES.items():
+        path = run_dir / f"{name}.parquet"
+        if path.is_file():
+            setattr(run, name, read_checked(path, schema))
+    if not run.present:
+        raise InputError(run_dir, None, "no stage tables found (run `uamsim run` or a stage "
+                         "command on this directory first)")
+    summary = run_dir / "summary.json"
+    if summary.is_file():
+        try:
+            run.summary = json.loads(summary.read_text(encoding="utf-8"))
+        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            raise InputError(summary, None, f"not valid JSON: {exc}") from None
+    scenario = run_dir / "scenario.toml"
+    if scenario.is_file():
+        run.scenario_text = scenario.read_text(encoding="utf-8")
+    return run
