@@ -37,4 +37,5 @@ def resolve(kind: str, name_or_path: str | Path, *, base: Path | None = None,
         return packaged
     known = ", ".join(packaged_names(kind))
     raise InputError(file if file is not None else text, field,
-                     f"no file {text!r} and no packaged {kind[:-1]} of that name (packaged: {known})")
+                     f"no file {text!r} and no packaged {kind[:-1]} of that name "
+                     f"(packaged: {known})")

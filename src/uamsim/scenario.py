@@ -75,11 +75,24 @@ class Airspace(Section):
         return self
 
 
+class FlightRequest(Section):
+    """One flight of a ``schedule`` demand: origin, destination and desired departure."""
+
+    origin_x: Length
+    origin_y: Length
+    destination_x: Length
+    destination_y: Length
+    departure: Duration = Field(0.0, ge=0)
+
+
 class Demand(Section):
-    model: Literal["perimeter", "vertiports"] = "perimeter"
+    """Where flights go. ``schedule`` flies exactly the listed flights (traffic.level ignored)."""
+
+    model: Literal["perimeter", "vertiports", "schedule"] = "perimeter"
     min_distance: Length = Field(1000.0, ge=0)
     vertiports: list[Vertiport] = []
     vertiports_file: str | None = None
+    flights: list[FlightRequest] = []
 
     @model_validator(mode="after")
     def _ports(self, info: ValidationInfo) -> Demand:
@@ -91,6 +104,8 @@ class Demand(Section):
             self.vertiports = _read_vertiports(path)
         if self.model == "vertiports" and len(self.vertiports) < 2:
             raise ValueError("the vertiports demand model needs at least two vertiports")
+        if self.model == "schedule" and not self.flights:
+            raise ValueError("the schedule demand model needs a list of flights")
         return self
 
 
@@ -174,9 +189,18 @@ class Traffic(Section):
 
 
 class DilationConfig(Section):
-    """Settings of the dilation stage (owned by uamsim.dilation)."""
+    """Settings of the dilation stage (owned by uamsim.dilation; see docs/dilation.md).
 
-    profile: str = "uber_elevate"
+    ``overrides``: profile fields to change without editing the profile file - top-level
+    fields (``stall_speed_altitude = "1000 ft"``) or a segment kind's fields
+    (``departure_terminal = { duration = { delta = "0 s" } }``).
+    """
+
+    profile: str = "uber_elevate"                 # packaged name or path (relative to this file)
+    seed: int | None = Field(None, ge=0)          # None: the scenario's seed
+    randomize: bool = True                        # False: every quantity at its mu (no draws)
+    merge_tolerance: Speed = Field(1e-3, gt=0)    # m/s; cruise compression velocity tolerance
+    overrides: dict[str, Any] = {}
 
 
 class VehicleConfig(Section):

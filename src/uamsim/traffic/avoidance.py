@@ -66,7 +66,8 @@ def mvp_pair_corrections(dp: np.ndarray, dv: np.ndarray,
     head_on = h <= thr
     if head_on.any():
         # 'thr' metres perpendicular to the line of sight, always rotated +90 degrees
-        perp = np.stack([-dp[:, 1], dp[:, 0]], axis=1) * (thr / dist)[:, None]
+        unit = dp / dist[:, None]
+        perp = np.stack([-unit[:, 1], unit[:, 0]], axis=1) * thr
         dcpa = np.where(head_on[:, None], perp, dcpa)
         h = np.where(head_on, thr, h)
     far = dist > Rp

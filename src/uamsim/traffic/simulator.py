@@ -117,15 +117,21 @@ class Simulation:
         self.steps = 0
         self.t_density: float | None = None
         self.t0 = tr.level.warmup if tr.level.mode == "poisson" else np.inf
+        if sc.demand.model == "schedule":  # every listed flight counts
+            self.t0 = 0.0
+            deps = [r.departure for r in sc.demand.flights]
+            self._order = sorted(range(len(deps)), key=lambda i: (deps[i], i))
+        self._next_request = 0
         self._old_left = -1  # agents created before t_density still in the system
         self.valid_finished = 0
         self._next_poisson = 0.0
 
     # ---------------------------------------------------------------- demand
     def _create(self, k: int, desired: np.ndarray) -> None:
-        if k <= 0:
-            return
-        o, d = draw_od(self.sc, k, self.rng)
+        if k > 0:
+            self._add(*draw_od(self.sc, k, self.rng), desired)
+
+    def _add(self, o: np.ndarray, d: np.ndarray, desired: np.ndarray) -> None:
         layer = self.structure(o, d, self.sc.airspace.layers)
         ids = self.f.add(o, d, desired, layer)
         self.f.cols["valid"][ids] = desired >= self.t0
@@ -133,7 +139,19 @@ class Simulation:
 
     def _spawn(self) -> None:
         lvl = self.sc.traffic.level
-        if lvl.mode == "density":
+        if self.sc.demand.model == "schedule":
+            reqs = self.sc.demand.flights
+            k = 0
+            while self._next_request + k < len(reqs) and \
+                    reqs[self._order[self._next_request + k]].departure <= self.t + 1e-9:
+                k += 1
+            if k:
+                chosen = [reqs[i] for i in self._order[self._next_request:self._next_request + k]]
+                self._next_request += k
+                o = np.array([[r.origin_x, r.origin_y] for r in chosen])
+                d = np.array([[r.destination_x, r.destination_y] for r in chosen])
+                self._add(o, d, np.array([r.departure for r in chosen]))
+        elif lvl.mode == "density":
             # ramp-up: one agent every ramp_time / n until n are in the system, then every
             # finished agent is replaced at once, so the count stays at n
             n = lvl.n_agents
@@ -247,6 +265,9 @@ class Simulation:
             return True
         if stop.duration is not None and self.t >= stop.duration - 1e-9:
             return True
+        if (self.sc.demand.model == "schedule" and self._next_request == len(self._order)
+                and self.air.size == 0 and self.waiting.size == 0):
+            return True  # every scheduled flight has flown
         return self.t >= stop.max_time
 
     def run(self) -> TrafficResult:

@@ -1,0 +1,178 @@
+"""The traffic simulator: separation kept by MVP, lost without it, invariants, determinism."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import make_scenario, schedule_scenario
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from uamsim.scenario import load_scenario
+from uamsim.traffic import simulate
+
+HEAD_ON = [dict(origin_x=10_000, origin_y=50_000, destination_x=90_000, destination_y=50_000),
+           dict(origin_x=90_000, origin_y=50_000, destination_x=10_000, destination_y=50_000)]
+CROSSING = [dict(origin_x=10_000, origin_y=50_000, destination_x=90_000, destination_y=50_000),
+            dict(origin_x=50_000, origin_y=10_000, destination_x=50_000, destination_y=90_000)]
+
+
+def min_distance(traj: pd.DataFrame, a: int, b: int) -> float:
+    ta, tb = traj[traj.flight_id == a], traj[traj.flight_id == b]
+    t = np.intersect1d(ta.t.round(6), tb.t.round(6))
+    pa = ta.set_index(ta.t.round(6)).loc[t, ["x", "y"]].to_numpy()
+    pb = tb.set_index(tb.t.round(6)).loc[t, ["x", "y"]].to_numpy()
+    return float(np.hypot(*(pa - pb).T).min())
+
+
+@pytest.mark.parametrize("flights", [HEAD_ON, CROSSING], ids=["head_on", "crossing"])
+def test_mvp_keeps_separation(flights):
+    # Tolerance: MVP is evaluated once per step and aims at 1.1 R, so the miss distance can
+    # undershoot R by at most what the relative motion does within one step of dt = 1 s
+    # after the last correction (2 v_max dt = 90 m); we allow 10 % of R (50 m).
+    sc = schedule_scenario(flights, traffic={"avoidance": "mvp"})
+    r = simulate(sc)
+    assert (r.flights.status == "finished").all()
+    assert min_distance(r.trajectories, 0, 1) >= 0.9 * sc.traffic.min_separation
+    assert r.los_events.empty or r.los_events.min_separation.min() >= 450.0
+
+
+@pytest.mark.parametrize("flights", [HEAD_ON, CROSSING], ids=["head_on", "crossing"])
+def test_straight_loses_separation(flights):
+    r = simulate(schedule_scenario(flights, traffic={"avoidance": "straight"}))
+    assert len(r.los_events) == 1
+    ev = r.los_events.iloc[0]
+    assert ev.min_separation < 50.0  # they fly through each other
+    # both at 45 m/s: closing 90 m/s head-on, sqrt(2)*45 crossing; LoS lasts 2R / closing speed
+    closing = 90.0 if flights is HEAD_ON else np.sqrt(2) * 45.0
+    assert ev.t_end - ev.t_start == pytest.approx(2 * 500.0 / closing, rel=1e-6)
+
+
+def test_lone_agent_flies_straight_at_desired_speed():
+    f = [dict(origin_x=0, origin_y=0, destination_x=30_000, destination_y=40_000)]
+    r = simulate(schedule_scenario(f, traffic={"goal_tolerance": 1000.0}))
+    tr = r.trajectories
+    moving = tr.iloc[:-2]
+    assert np.hypot(moving.vx, moving.vy).to_numpy() == pytest.approx(45.0)
+    assert (moving.vy / moving.vx).to_numpy() == pytest.approx(4 / 3)
+    fl = r.flights.iloc[0]
+    assert fl.arrival == pytest.approx(50_000 / 45.0, abs=1e-6)  # extrapolated at v_max
+    assert fl.actual_length == pytest.approx(50_000.0)
+    assert tr.iloc[-1][["x", "y", "vx", "vy"]].tolist() == pytest.approx([30_000, 40_000, 0, 0])
+
+
+def test_trajectory_velocity_carries_to_next_sample(small_scenario):
+    tr = simulate(small_scenario).trajectories
+    for _, g in tr.groupby("flight_id"):
+        dt = np.diff(g.t.to_numpy())
+        assert np.all(dt > 0)
+        pred_x = g.x.to_numpy()[:-1] + g.vx.to_numpy()[:-1] * dt
+        pred_y = g.y.to_numpy()[:-1] + g.vy.to_numpy()[:-1] * dt
+        assert pred_x == pytest.approx(g.x.to_numpy()[1:], abs=1e-6)
+        assert pred_y == pytest.approx(g.y.to_numpy()[1:], abs=1e-6)
+
+
+def test_no_agent_moves_more_than_vmax_dt(small_scenario):
+    tr = simulate(small_scenario).trajectories
+    sc = small_scenario.traffic
+    for _, g in tr.groupby("flight_id"):
+        dt = np.diff(g.t)
+        step = np.hypot(np.diff(g.x), np.diff(g.y))
+        # every simulated step lasts dt; the last one (to the destination) is extrapolated
+        assert np.all(dt[:-1] == pytest.approx(sc.dt))
+        assert np.all(step <= sc.v_max * dt * (1 + 1e-9))
+        assert np.all(step[:-1] <= sc.v_max * sc.dt * (1 + 1e-9))
+
+
+@settings(max_examples=15, deadline=None)
+@given(st.integers(0, 2**31), st.sampled_from(["mvp", "straight"]),
+       st.floats(0.0, 20.0), st.floats(25.0, 60.0))
+def test_property_steps_bounded(seed, avoidance, v_min, v_max):
+    sc = make_scenario(seed=seed, airspace={"width": 15_000.0},
+                       traffic={"avoidance": avoidance, "v_min": v_min, "v_max": v_max,
+                                "level": {"n_agents": 8}, "stop": {"duration": 600.0}})
+    tr = simulate(sc).trajectories
+    for _, g in tr.groupby("flight_id"):
+        moving = g.iloc[:-1] if len(g) > 1 else g
+        step = np.hypot(np.diff(g.x), np.diff(g.y))
+        assert np.all(step <= v_max * np.diff(g.t) * (1 + 1e-9) + 1e-9)
+        speed = np.hypot(moving.vx, moving.vy)
+        assert np.all(speed <= v_max * (1 + 1e-9))
+
+
+def test_determinism(small_scenario):
+    a, b = simulate(small_scenario), simulate(small_scenario)
+    pd.testing.assert_frame_equal(a.flights, b.flights)
+    pd.testing.assert_frame_equal(a.trajectories, b.trajectories)
+    pd.testing.assert_frame_equal(a.los_events, b.los_events)
+    small_scenario.seed = 8
+    c = simulate(small_scenario)
+    assert not a.flights[["origin_x", "origin_y"]].equals(c.flights[["origin_x", "origin_y"]])
+
+
+def test_perimeter_demand_geometry(small_scenario):
+    f = simulate(small_scenario).flights
+    W = small_scenario.airspace.width
+    for cols in (["origin_x", "origin_y"], ["destination_x", "destination_y"]):
+        xy = f[cols].to_numpy()
+        on_edge = np.isclose(xy, 0.0, atol=1e-6) | np.isclose(xy, W, atol=1e-6)
+        assert on_edge.any(axis=1).all()
+    assert (f.ideal_length > small_scenario.demand.min_distance).all()
+
+
+def test_density_is_kept():
+    sc = make_scenario(seed=3, airspace={"width": "20 km"}, traffic={
+        "access": "none", "level": {"n_agents": 12}, "stop": {"valid_flights": 30}})
+    r = simulate(sc)
+    f = r.flights
+    assert r.t_density == pytest.approx(1570.0 / 12 * 11, abs=sc.traffic.dt)
+    # removal happens at the second-to-last sample (the last is the extrapolated arrival)
+    removed = r.trajectories.groupby("flight_id").t.apply(lambda t: t.iloc[-2] if len(t) > 1 else 0)
+    gone = f.flight_id.map(removed).where(f.status == "finished", np.inf)
+    # after t_density the count in the system stays at n: check at a few times
+    for t in np.linspace(r.t_density + 1, r.t_end - 1, 7):
+        assert ((f.desired_departure <= t) & (gone > t)).sum() == 12
+    assert f[f.valid].desired_departure.min() >= r.t0
+    assert (f.valid & (f.status == "finished")).sum() >= 30
+
+
+def test_free_access_waits_for_airborne_traffic():
+    # the second flight departs from where the first just took off: it must wait
+    f = [dict(origin_x=10_000, origin_y=10_000, destination_x=40_000, destination_y=10_000),
+         dict(origin_x=10_000, origin_y=10_000, destination_x=10_000, destination_y=40_000,
+              departure=0.0)]
+    r = simulate(schedule_scenario(f, traffic={"access": "free"}))
+    dep = r.flights.actual_departure.to_numpy()
+    assert dep[0] == 0.0
+    # it waits until the first is more than 500 m away: 45 m/s -> 12 s at dt = 1 s
+    assert dep[1] == pytest.approx(12.0)
+    r2 = simulate(schedule_scenario(f, traffic={"access": "none"}))
+    assert r2.flights.actual_departure.tolist() == [0.0, 0.0]
+
+
+def test_vertiport_demand_and_poisson_level():
+    ports = [{"name": "A", "x": 0, "y": 0}, {"name": "B", "x": 20_000, "y": 0},
+             {"name": "C", "x": 10_000, "y": 15_000, "weight": 2.0}]
+    sc = make_scenario(seed=5, airspace={"width": "25 km"},
+                       demand={"model": "vertiports", "vertiports": ports},
+                       traffic={"level": {"mode": "poisson", "departures_per_hour": 60,
+                                          "warmup": 600}, "stop": {"duration": 3600}})
+    r = simulate(sc)
+    f = r.flights
+    xy = {(p["x"], p["y"]) for p in ports}
+    assert set(map(tuple, f[["origin_x", "origin_y"]].to_numpy())) <= xy
+    assert (f[["origin_x", "origin_y"]].to_numpy() != f[["destination_x", "destination_y"]]
+            .to_numpy()).any(axis=1).all()
+    assert 30 <= len(f) <= 95  # Poisson(60) in an hour: far outside 4 sigma otherwise
+    assert (f.valid == (f.desired_departure >= 600)).all()
+
+
+def test_paper_scenario_mvp_vs_straight():
+    sc = load_scenario("paper")
+    mvp = simulate(sc)
+    assert 200 <= mvp.metrics["finished"] <= 350
+    assert mvp.metrics["valid_finished"] >= 100
+    sc.traffic.avoidance = "straight"
+    straight = simulate(sc)
+    assert straight.metrics["los_per_flight_hour"] > 5 * mvp.metrics["los_per_flight_hour"]
