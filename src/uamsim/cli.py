@@ -73,6 +73,34 @@ def run(scenario: ScenarioArg = None, out: OutOpt = None, seed: SeedOpt = None) 
     run_pipeline(sc, _run_dir(out, sc), stages=list(ALL_STAGES), console=console)
 
 
+RunDirArg = Annotated[Path, typer.Argument(help="Run directory written by the traffic stage.")]
+ProfileOpt = Annotated[str | None, typer.Option(
+    "--profile", help="Mission profile TOML file or packaged name (default: the scenario's).")]
+
+
+@app.command()
+@guarded
+def dilate(run_dir: RunDirArg, profile: ProfileOpt = None, seed: SeedOpt = None) -> None:
+    """Dilate a run's finished flights into full 3D mission profiles (the paper's Algorithm 1)."""
+    from uamsim.dilation.stage import check_inputs
+    from uamsim.pipeline import run_pipeline
+    from uamsim.resources import resolve
+    from uamsim.scenario import load_scenario
+
+    scenario_file = run_dir / "scenario.toml"
+    if not scenario_file.is_file():
+        raise InputError(scenario_file, None, "file not found (run the traffic stage first)")
+    check_inputs(run_dir)
+    sc = load_scenario(scenario_file)
+    if profile is not None:
+        sc.dilation.profile = str(resolve("profiles", profile, file="--profile").resolve())
+    if seed is not None:
+        if seed < 0:
+            raise InputError("--seed", None, "must be >= 0")
+        sc.dilation.seed = seed
+    run_pipeline(sc, run_dir, stages=["dilation"], console=console)
+
+
 def main() -> None:
     """Entry point of the ``uamsim`` script."""
     app()

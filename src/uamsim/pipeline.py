@@ -22,6 +22,7 @@ from uamsim.scenario import Scenario
 #: stage name -> module implementing check() and run(), in pipeline order
 STAGE_MODULES: dict[str, str] = {
     "traffic": "uamsim.traffic.stage",
+    "dilation": "uamsim.dilation.stage",
 }
 ALL_STAGES: tuple[str, ...] = tuple(STAGE_MODULES)
 

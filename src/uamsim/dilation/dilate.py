@@ -1,0 +1,326 @@
+"""Dilation (the paper's Algorithm 1): full 3D mission profiles from UTM trajectories.
+
+Every finished flight becomes a mission: the profile's departure segments, then the cruise (the
+UTM trajectory kept exactly - positions, times, speeds - at the cruise altitude, one row per leg
+of constant velocity), then the arrival segments. Geometry choice: the departure segments lie
+*before* the trajectory's first point along its initial heading and end there; the arrival
+segments start at its last point and run along its final heading (the heading of the last
+moving leg). Altitude, horizontal speed and time are continuous across every boundary between
+profile segments and between them and the cruise; where the profile's nominal speed disagrees
+with the trajectory, the trajectory wins and the row's ``note`` says so. Between cruise legs the
+speed and heading change as abruptly as the UTM trajectory does. Vectorized over missions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from uamsim.dilation.compress import DEFAULT_TOLERANCE, Legs, compress
+from uamsim.dilation.draws import uniforms
+from uamsim.dilation.kinematics import EMPTY_TRAJECTORY, segment_kinematics
+from uamsim.dilation.profile import DIRECTION, FIELDS, Profile, ResolvedProfile, resolve_profile
+from uamsim.errors import InputError
+from uamsim.schemas import SEGMENTS, WAYPOINTS3D
+
+MOVING = 1e-6  # m/s; a leg slower than this has no heading of its own
+
+
+@dataclass
+class DilationResult:
+    """The dilated missions: ``segments`` and ``waypoints3d`` as in schemas.SEGMENTS/WAYPOINTS3D."""
+
+    segments: pd.DataFrame
+    waypoints3d: pd.DataFrame
+    stall_speed: float | None = None
+    summary: dict[str, Any] = field(default_factory=dict)
+
+
+def draw_values(rp: ResolvedProfile, mission_ids: np.ndarray, seed: int,
+                randomize: bool = True) -> dict[str, np.ndarray]:
+    """Per-mission values of every randomized field: dict field -> (M, n_segments).
+
+    Uniform in [mu - delta, mu + delta]; "continue" resolved (vs_start: the previous segment's
+    vs_end; vs_end: this segment's vs_start). Absent fields and "continue" speed_end (resolved
+    by :func:`dilate`: the segment's start speed) are NaN. Each (segment, field) has its own
+    stream, so changing one field's delta leaves every other draw unchanged.
+    """
+    m, n = mission_ids.size, rp.n
+    u = uniforms(seed, mission_ids, n * len(FIELDS)).reshape(m, n, len(FIELDS))
+    out = {}
+    for j, f in enumerate(FIELDS):
+        delta = rp.delta[f] if randomize else np.zeros(n)
+        out[f] = rp.mu[f][None, :] + delta[None, :] * (2.0 * u[:, :, j] - 1.0)
+    for i in range(n):  # loop over segment kinds only
+        if rp.cont["vs_start"][i]:
+            out["vs_start"][:, i] = out["vs_end"][:, i - 1]
+        if rp.cont["vs_end"][i]:
+            out["vs_end"][:, i] = out["vs_start"][:, i]
+    return out
+
+
+def _first_per_group(group: np.ndarray, mask: np.ndarray, n_groups: int,
+                     last: bool = False) -> np.ndarray:
+    """Index of the first (or last) True of ``mask`` in each group (-1 if none); sorted groups."""
+    idx = np.flatnonzero(mask)
+    out = np.full(n_groups, -1, dtype=np.int64)
+    if idx.size:
+        if last:
+            idx = idx[::-1]
+        g, pos = np.unique(group[idx], return_index=True)
+        out[g] = idx[pos]
+    return out
+
+
+def _fmt_note(prefix: str, values: np.ndarray, table: np.ndarray | float | None) -> np.ndarray:
+    if table is None or (np.isscalar(table) and not np.isfinite(table)):
+        return np.char.mod(f"{prefix} set from trajectory: %.1f m/s", values).astype(object)
+    pairs = np.stack([values, np.broadcast_to(table, values.shape)], axis=1)
+    return np.array([f"{prefix} set from trajectory: {a:.1f} m/s (table {b:.1f} m/s)"
+                     for a, b in pairs], dtype=object)
+
+
+def _join(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    both = (a != "") & (b != "")
+    out = np.where(a != "", a, b).astype(object)
+    out[both] = a[both] + "; " + b[both]
+    return out
+
+
+def dilate(trajectories: pd.DataFrame, flights: pd.DataFrame, profile: Profile,
+           vehicle_or_stall_speed: Any, seed: int, *, tolerance: float = DEFAULT_TOLERANCE,
+           randomize: bool = True) -> DilationResult:
+    """Dilate every finished flight into a full mission (the paper's Algorithm 1).
+
+    ``vehicle_or_stall_speed``: the stall speed in m/s, or an object with
+    ``stall_speed(altitude_m) -> float | None`` (evaluated at the profile's
+    ``stall_speed_altitude``), or None for a wingless vehicle (``reference_speed`` is used).
+    ``seed``: the scenario seed; draws depend on (seed, mission id) only.
+    ``tolerance``: velocity tolerance (m/s) of cruise compression. ``randomize=False`` uses mu.
+    """
+    rp = resolve_profile(profile, vehicle_or_stall_speed)
+    fl = flights.loc[flights["status"].astype(str) == "finished"]
+    ids = np.sort(fl["flight_id"].to_numpy(np.int64))
+    fl = fl.set_index("flight_id").loc[ids]
+    n_m = ids.size
+    cruise_alt = fl["cruise_altitude"].to_numpy(float) if "cruise_altitude" in fl else \
+        np.full(n_m, np.nan)
+    cruise_alt = np.where(np.isfinite(cruise_alt), cruise_alt, rp.cruise_altitude)
+
+    # ---- trajectory samples of the missions, sorted by (mission, t)
+    fid = trajectories["flight_id"].to_numpy(np.int64)
+    sel = np.isin(fid, ids)
+    fid = fid[sel]
+    t = trajectories["t"].to_numpy(float)[sel]
+    order = np.lexsort((t, fid))
+    fid, t = fid[order], t[order]
+    x = trajectories["x"].to_numpy(float)[sel][order]
+    y = trajectories["y"].to_numpy(float)[sel][order]
+    vx_s = trajectories["vx"].to_numpy(float)[sel][order]
+    vy_s = trajectories["vy"].to_numpy(float)[sel][order]
+    smis = np.searchsorted(ids, fid)
+    counts = np.bincount(smis, minlength=n_m)
+    if (counts == 0).any():
+        lacking = ids[counts == 0]
+        shown = ", ".join(map(str, lacking[:5])) + (" ..." if lacking.size > 5 else "")
+        raise InputError("trajectories", "flight_id", f"{lacking.size} finished flight(s) have "
+                         f"no trajectory samples ({shown}); run traffic with "
+                         "record_trajectories = true")
+    first_sample = np.searchsorted(smis, np.arange(n_m))
+
+    legs = compress(smis, t, x, y, tolerance)
+    leg_flag = np.full(len(legs), "", dtype=object)
+    empty = np.bincount(legs.mission, minlength=n_m) == 0
+    if empty.any():  # a zero-duration, zero-speed stand-in leg at the first sample
+        e = np.flatnonzero(empty)
+        s = first_sample[e]
+        z = np.zeros(e.size)
+        legs = Legs(*(np.concatenate([a, b]) for a, b in zip(
+            (legs.mission, legs.t0, legs.t1, legs.x0, legs.y0, legs.x1, legs.y1, legs.vx,
+             legs.vy), (e, t[s], t[s], x[s], y[s], x[s], y[s], z, z), strict=True)))
+        leg_flag = np.concatenate([leg_flag, np.full(e.size, EMPTY_TRAJECTORY, dtype=object)])
+        o = np.lexsort((legs.t0, legs.mission))
+        legs = Legs(*(a[o] for a in (legs.mission, legs.t0, legs.t1, legs.x0, legs.y0, legs.x1,
+                                     legs.y1, legs.vx, legs.vy)))
+        leg_flag = leg_flag[o]
+    lm = legs.mission
+    lspeed = legs.speed
+    n_legs = np.bincount(lm, minlength=n_m)
+    leg_first = np.searchsorted(lm, np.arange(n_m))
+    leg_last = leg_first + n_legs - 1
+
+    # ---- headings: initial = first moving leg, final = last moving leg
+    moving = lspeed > MOVING
+    fm = _first_per_group(lm, moving, n_m)
+    lmv = _first_per_group(lm, moving, n_m, last=True)
+    lheading = np.arctan2(legs.vy, legs.vx)
+    od = np.arctan2(fl["destination_y"].to_numpy(float) - fl["origin_y"].to_numpy(float),
+                    fl["destination_x"].to_numpy(float) - fl["origin_x"].to_numpy(float))
+    h0 = np.where(fm >= 0, lheading[np.maximum(fm, 0)], od)
+    hf = np.where(lmv >= 0, lheading[np.maximum(lmv, 0)], h0)
+    # stationary legs keep the previous moving leg's heading (else the initial heading)
+    li = np.arange(len(legs))
+    prev = np.maximum.accumulate(np.where(moving, li, -1))
+    ok = (prev >= 0) & (lm[np.maximum(prev, 0)] == lm)
+    lheading = np.where(moving, lheading, np.where(ok, lheading[np.maximum(prev, 0)], h0[lm]))
+
+    # ---- draws and the profile's segments
+    vals = draw_values(rp, ids, seed, randomize)
+    ci, n_seg = rp.cruise_index, rp.n
+    pre, post = list(range(ci)), list(range(ci + 1, n_seg))
+    v_first = lspeed[leg_first]
+    v_last = lspeed[leg_last]
+    seg: dict[int, dict[str, np.ndarray]] = {}
+    alt, spd = np.full(n_m, rp.start_altitude), vals["speed_start"][:, 0]
+    spd = np.where(np.isnan(spd), 0.0, spd)
+    for i in range(n_seg):
+        if i == ci:
+            alt, spd = cruise_alt, v_last
+            continue
+        kind = rp.kinds[i]
+        sign = DIRECTION[kind] or 1
+        a_end = cruise_alt if i == ci - 1 else np.full(n_m, rp.alt_end[i])
+        s_end = spd.copy() if rp.cont["speed_end"][i] else vals["speed_end"][:, i].copy()
+        note = np.full(n_m, "", dtype=object)
+        if i == ci - 1:
+            diff = np.abs(s_end - v_first) > 1e-6
+            note[diff] = _fmt_note("speed_end", v_first[diff], s_end[diff])
+            s_end = v_first
+            moved = np.abs(cruise_alt - rp.cruise_altitude) > 1e-6
+            if moved.any():
+                note[moved] = _join(note[moved], np.char.mod(
+                    "alt_end set from the flight's cruise altitude: %.1f m",
+                    cruise_alt[moved]).astype(object))
+        if i == ci + 1:
+            diff = ~np.isclose(spd, rp.cruise_speed, rtol=0, atol=1e-6)
+            table = None if not np.isfinite(rp.cruise_speed) else rp.cruise_speed
+            note[diff] = _fmt_note("speed_start", spd[diff], table)
+        vs0 = sign * vals["vs_start"][:, i] + 0.0  # + 0.0: no negative zeros
+        vs1 = sign * vals["vs_end"][:, i] + 0.0
+        dur, dist, flag = segment_kinematics(a_end - alt, vs0, vs1, spd, s_end,
+                                             vals["duration"][:, i])
+        seg[i] = dict(alt_start=alt, alt_end=a_end, speed_start=spd, speed_end=s_end,
+                      vs_start=vs0, vs_end=vs1, duration=dur, distance=dist, flag=flag,
+                      note=note)
+        alt, spd = a_end, s_end
+
+    # ---- times and positions: departure backwards from the first point, arrival forwards
+    cos0, sin0, cosf, sinf = np.cos(h0), np.sin(h0), np.cos(hf), np.sin(hf)
+    t_c0, x_c0, y_c0 = legs.t0[leg_first], legs.x0[leg_first], legs.y0[leg_first]
+    t_c1, x_c1, y_c1 = legs.t1[leg_last], legs.x1[leg_last], legs.y1[leg_last]
+    te, de = t_c0.copy(), np.zeros(n_m)
+    for i in reversed(pre):
+        s = seg[i]
+        s["t_end"], s["t_start"] = te, te - s["duration"]
+        s["x_end"], s["y_end"] = x_c0 - de * cos0, y_c0 - de * sin0
+        de = de + s["distance"]
+        s["x_start"], s["y_start"] = x_c0 - de * cos0, y_c0 - de * sin0
+        s["heading"] = h0
+        te = s["t_start"]
+    ts, ds = t_c1.copy(), np.zeros(n_m)
+    for i in post:
+        s = seg[i]
+        s["t_start"], s["t_end"] = ts, ts + s["duration"]
+        s["x_start"], s["y_start"] = x_c1 + ds * cosf, y_c1 + ds * sinf
+        ds = ds + s["distance"]
+        s["x_end"], s["y_end"] = x_c1 + ds * cosf, y_c1 + ds * sinf
+        s["heading"] = hf
+        ts = s["t_end"]
+
+    segments = _segment_table(ids, rp, seg, pre, post, legs, lspeed, lheading, leg_flag,
+                              leg_first, n_legs, cruise_alt)
+    wp = _waypoint_table(ids, rp, seg, pre, post, smis, t, x, y, vx_s, vy_s, t_c0, t_c1,
+                         cruise_alt)
+    flags = segments["flag"].to_numpy()
+    flagged = flags != ""
+    summary = {
+        "missions": int(n_m),
+        "segments": int(len(segments)),
+        "cruise_legs": int(len(legs)),
+        "flagged_segments": int(flagged.sum()),
+        "flagged_missions": int(np.unique(segments["mission_id"].to_numpy()[flagged]).size),
+        "flags": {str(k): int(v) for k, v in
+                  zip(*np.unique(flags[flagged].astype(str), return_counts=True), strict=True)},
+        "stall_speed": rp.stall_speed,
+    }
+    return DilationResult(segments, wp, rp.stall_speed, summary)
+
+
+def _segment_table(ids: np.ndarray, rp: ResolvedProfile, seg: dict[int, dict[str, np.ndarray]],
+                   pre: list[int], post: list[int], legs: Legs, lspeed: np.ndarray,
+                   lheading: np.ndarray, leg_flag: np.ndarray, leg_first: np.ndarray,
+                   n_legs: np.ndarray, cruise_alt: np.ndarray) -> pd.DataFrame:
+    n_m = ids.size
+    cols = [c for c in SEGMENTS.names if c not in ("mission_id", "seq", "segment")]
+    parts: dict[str, list[np.ndarray]] = {c: [] for c in (*cols, "mis", "seq", "segment")}
+
+    def add(mis: np.ndarray, seqn: np.ndarray, kind: str | np.ndarray, **values: Any) -> None:
+        parts["mis"].append(mis)
+        parts["seq"].append(seqn)
+        parts["segment"].append(np.broadcast_to(np.asarray(kind, dtype=object), mis.shape))
+        for c in cols:
+            parts[c].append(np.asarray(values[c]))
+
+    allm = np.arange(n_m)
+    for j, i in enumerate(pre):
+        s = seg[i]
+        add(allm, np.full(n_m, j), rp.kinds[i], **{c: s[c] for c in cols})
+    lm = legs.mission
+    rank = np.arange(len(legs)) - leg_first[lm]
+    dur = legs.t1 - legs.t0
+    add(lm, len(pre) + rank, "cruise", t_start=legs.t0, t_end=legs.t1, alt_start=cruise_alt[lm],
+        alt_end=cruise_alt[lm], speed_start=lspeed, speed_end=lspeed, vs_start=np.zeros(len(lm)),
+        vs_end=np.zeros(len(lm)), heading=lheading, distance=lspeed * dur, x_start=legs.x0,
+        y_start=legs.y0, x_end=legs.x1, y_end=legs.y1, flag=leg_flag,
+        note=np.full(len(lm), "", dtype=object))
+    for j, i in enumerate(post):
+        s = seg[i]
+        add(allm, len(pre) + n_legs + j, rp.kinds[i], **{c: s[c] for c in cols})
+    mis = np.concatenate(parts.pop("mis"))
+    seqn = np.concatenate(parts["seq"])
+    o = np.lexsort((seqn, mis))
+    data = {"mission_id": ids[mis[o]], "seq": seqn[o].astype(np.int32)}
+    data["segment"] = np.concatenate(parts["segment"])[o]
+    for c in cols:
+        data[c] = np.concatenate(parts[c])[o]
+    return pd.DataFrame(data)[list(SEGMENTS.names)]
+
+
+def _waypoint_table(ids: np.ndarray, rp: ResolvedProfile, seg: dict[int, dict[str, np.ndarray]],
+                    pre: list[int], post: list[int], smis: np.ndarray, t: np.ndarray,
+                    x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray,
+                    t_c0: np.ndarray, t_c1: np.ndarray, cruise_alt: np.ndarray) -> pd.DataFrame:
+    """Start point of every profile segment, every cruise sample, and the mission's end point."""
+    n_m = ids.size
+    blocks: list[tuple[np.ndarray, ...]] = []  # (mis, block, sub, t, x, y, z, vx, vy, vz, seg)
+    allm = np.arange(n_m)
+
+    def boundary(i: int, block: int, sub: int, at_end: bool = False) -> None:
+        s = seg[i]
+        key = "_end" if at_end else "_start"
+        sp, vs = s["speed" + key], s["vs" + key]
+        blocks.append((allm, np.full(n_m, block), np.full(n_m, sub), s["t" + key],
+                       s["x" + key], s["y" + key], s["alt" + key], sp * np.cos(s["heading"]),
+                       sp * np.sin(s["heading"]), vs, np.full(n_m, rp.kinds[i], dtype=object)))
+
+    for j, i in enumerate(pre):
+        boundary(i, 0, j)
+    inside = (t >= t_c0[smis]) & (t < t_c1[smis])
+    k = np.flatnonzero(inside)
+    mk = smis[k]
+    blocks.append((mk, np.ones(k.size), k.astype(float), t[k], x[k], y[k], cruise_alt[mk],
+                   vx[k], vy[k], np.zeros(k.size), np.full(k.size, "cruise", dtype=object)))
+    for j, i in enumerate(post):
+        boundary(i, 2, j)
+    boundary(post[-1], 3, 0, at_end=True)
+    cols = list(zip(*blocks, strict=True))
+    mis, block, sub = (np.concatenate(c) for c in cols[:3])
+    o = np.lexsort((sub, block, mis))
+    names = ["t", "x", "y", "z", "vx", "vy", "vz", "segment"]
+    data = {"mission_id": ids[mis[o]]}
+    for name, c in zip(names, cols[3:], strict=True):
+        data[name] = np.concatenate(c)[o]
+    return pd.DataFrame(data)[list(WAYPOINTS3D.names)]

@@ -1,0 +1,90 @@
+"""The dilation stage of the pipeline: flights + trajectories -> segments + waypoints3d."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+
+from uamsim.dilation.dilate import DilationResult, dilate
+from uamsim.dilation.profile import Profile, load_profile, resolve_profile
+from uamsim.errors import InputError
+from uamsim.io import read_table, write_table
+from uamsim.scenario import Scenario
+from uamsim.schemas import SEGMENTS, WAYPOINTS3D, conform
+
+INPUTS = ("flights.parquet", "trajectories.parquet")
+
+
+def profile_of(sc: Scenario) -> Profile:
+    """The scenario's mission profile with its overrides applied."""
+    where = f"{sc.source or 'scenario'}: dilation.overrides"
+    return load_profile(sc.dilation.profile, sc.dilation.overrides, base=sc.base_dir,
+                        file=sc.source or "scenario", field="dilation.profile",
+                        overrides_source=where)
+
+
+def vehicle_of(sc: Scenario, profile: Profile) -> Any:
+    """The scenario's vehicle (for its stall speed), or None if the profile needs no v_stall."""
+    if not profile.uses_stall_speed:
+        return None
+    try:
+        from uamsim.vehicles import load_vehicle
+    except ImportError as exc:
+        raise InputError(sc.vehicle.file, None, "the profile writes speeds in v_stall but the "
+                         f"vehicle loader (uamsim.vehicles.load_vehicle) is unavailable: {exc}"
+                         ) from None
+    return load_vehicle(sc.vehicle.file, sc.base_dir, file=sc.source or "scenario",
+                        field="vehicle.file")
+
+
+def check(sc: Scenario) -> None:
+    """Parse the profile (with overrides) and the vehicle, resolve v_stall; write nothing."""
+    profile = profile_of(sc)
+    resolve_profile(profile, vehicle_of(sc, profile))
+
+
+def check_inputs(run_dir: Path) -> None:
+    """The run directory holds the traffic stage's tables."""
+    for name in INPUTS:
+        if not (Path(run_dir) / name).is_file():
+            raise InputError(Path(run_dir) / name, None,
+                             "file not found (run the traffic stage first)")
+
+
+def summary_table(result: DilationResult) -> Table:
+    s = result.summary
+    table = Table(title="Dilation")
+    table.add_column("quantity")
+    table.add_column("value", justify="right")
+    table.add_row("missions", f"{s['missions']:d}")
+    table.add_row("segments", f"{s['segments']:d}")
+    table.add_row("cruise legs", f"{s['cruise_legs']:d}")
+    vs = s.get("stall_speed")
+    table.add_row("v_stall used (m/s)", "n/a" if vs is None else f"{vs:.2f}")
+    table.add_row("flagged segments", f"{s['flagged_segments']:d}")
+    table.add_row("flagged missions", f"{s['flagged_missions']:d}")
+    for flag, count in s["flags"].items():
+        table.add_row(f"  {flag}", f"{count:d}")
+    return table
+
+
+def run(sc: Scenario, run_dir: Path, console: Console) -> dict:
+    """Dilate every finished flight of ``run_dir`` into segments.parquet and waypoints3d.parquet."""
+    run_dir = Path(run_dir)
+    check_inputs(run_dir)
+    profile = profile_of(sc)
+    vehicle = vehicle_of(sc, profile)
+    flights = read_table(run_dir / "flights.parquet")
+    trajectories = read_table(run_dir / "trajectories.parquet")
+    seed = sc.seed if sc.dilation.seed is None else sc.dilation.seed
+    result = dilate(trajectories, flights, profile, vehicle, seed,
+                    tolerance=sc.dilation.merge_tolerance, randomize=sc.dilation.randomize)
+    segments = conform(result.segments, SEGMENTS)
+    waypoints = conform(result.waypoints3d, WAYPOINTS3D)
+    write_table(segments, run_dir / "segments.parquet")
+    write_table(waypoints, run_dir / "waypoints3d.parquet")
+    console.print(summary_table(result))
+    return {**result.summary, "profile": profile.source, "seed": seed}
