@@ -101,6 +101,83 @@ def dilate(run_dir: RunDirArg, profile: ProfileOpt = None, seed: SeedOpt = None)
     run_pipeline(sc, run_dir, stages=["dilation"], console=console)
 
 
+SweepFileArg = Annotated[str, typer.Argument(
+    help="Sweep TOML file or packaged sweep name (e.g. paper_density).")]
+SweepDirArg = Annotated[Path, typer.Argument(help="Sweep directory (holds results.duckdb).")]
+
+
+@app.command()
+@guarded
+def sweep(
+    sweep_file: SweepFileArg,
+    out: Annotated[Path | None, typer.Option(
+        "-o", "--out", help="Sweep directory (default: sweeps/<name>).")] = None,
+    workers: Annotated[int | None, typer.Option(
+        "--workers", help="Local worker processes (default: one per core).")] = None,
+    scheduler: Annotated[str | None, typer.Option(
+        "--scheduler", help="Run on a Dask cluster, e.g. tcp://host:8786.")] = None,
+    retry_failed: Annotated[bool, typer.Option(
+        "--retry-failed", help="Run again the runs recorded as failed.")] = False,
+    figures: Annotated[bool, typer.Option(
+        "--figures/--no-figures", help="Draw the summary figures at the end.")] = True,
+) -> None:
+    """Run many scenarios (axes x seeds); resumable; results in SWEEP_DIR/results.duckdb."""
+    from uamsim.sweep.figures import sweep_figures
+    from uamsim.sweep.runner import run_sweep
+    from uamsim.sweep.spec import load_sweep
+
+    if scheduler is not None and workers is not None:
+        raise InputError("--workers", None, "sets the local pool; with --scheduler the "
+                         "cluster's workers are those started with `dask worker`")
+    plan = load_sweep(sweep_file)
+    out_dir = out if out is not None else Path("sweeps") / plan.name
+    report = run_sweep(plan, out_dir, workers=workers, scheduler=scheduler, console=console,
+                       retry_failed=retry_failed)
+    console.print(f"{report.done} done, {report.failed} failed, {report.skipped} skipped"
+                  + (f"; {report.runs_per_minute:.1f} runs/min" if report.executed else ""))
+    if report.failed:
+        console.print(f'failed runs: uamsim query {out_dir} "SELECT run_hash, params, error '
+                      "FROM runs WHERE status = 'failed'\"", markup=False)
+    if figures and (report.done or report.skipped):
+        x = plan.columns.get(plan.figures.x or "", plan.figures.x)
+        paths = sweep_figures(out_dir, plan.figures.metrics or None, x)
+        if paths:
+            console.print(f"figures: {paths[0].parent} ({len(paths)})")
+
+
+@app.command()
+@guarded
+def query(
+    sweep_dir: SweepDirArg,
+    sql: Annotated[str | None, typer.Argument(
+        help="SQL (DuckDB). Without it: the tables and their columns.")] = None,
+    csv: Annotated[bool, typer.Option("--csv", help="Print CSV instead of a table.")] = False,
+) -> None:
+    """Query a sweep's results with SQL (tables: runs, traffic_metrics, flights_summary, ...)."""
+    from uamsim.sweep.query import describe, print_result
+    from uamsim.sweep.query import query as run_query
+
+    df = run_query(sweep_dir, sql) if sql is not None else describe(sweep_dir)
+    print_result(df, console, csv=csv)
+
+
+@app.command("sweep-figures")
+@guarded
+def sweep_figures_cmd(
+    sweep_dir: SweepDirArg,
+    metric: Annotated[list[str] | None, typer.Option(
+        "--metric", help="traffic metric, feasible_share or table.column (repeatable).")] = None,
+    x: Annotated[str | None, typer.Option("--x", help="Swept axis column on the x axis.")] = None,
+    out: Annotated[Path | None, typer.Option(
+        "-o", "--out", help="Folder (default: SWEEP_DIR/figures).")] = None,
+) -> None:
+    """Draw a metric vs a swept axis, one line per other axis value, spread over seeds."""
+    from uamsim.sweep.figures import sweep_figures
+
+    for path in sweep_figures(sweep_dir, metric or None, x, out):
+        console.print(str(path))
+
+
 def main() -> None:
     """Entry point of the ``uamsim`` script."""
     app()

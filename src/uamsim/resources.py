@@ -7,7 +7,7 @@ from pathlib import Path
 
 from uamsim.errors import InputError
 
-KINDS = ("scenarios", "profiles", "vehicles")
+KINDS = ("scenarios", "profiles", "vehicles", "sweeps")
 
 
 def data_dir(kind: str) -> Path:

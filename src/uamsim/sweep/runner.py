@@ -1,0 +1,335 @@
+"""Running a sweep: a local process pool by default, or a Dask distributed cluster.
+
+The coordinator (this process) plans the runs, skips those already recorded, hands the others
+to an executor, and records each finished batch in ``results.duckdb`` in one transaction.
+Workers never touch the DuckDB file; they return small tables.
+
+Local executor: :class:`concurrent.futures.ProcessPoolExecutor` with the ``spawn`` start
+method, not a Dask ``LocalCluster``. On one machine it gives the same futures semantics with
+no scheduler process, no nannies, no TCP ports or dashboard and no multi-second start-up; its
+one weakness, a crashed worker breaking the whole pool, is handled here (the pool is rebuilt,
+the lost runs retried, one at a time, and a run that kills its worker on its own is recorded
+as failed). Dask is used where it adds something: several machines (``--scheduler``).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import os
+import signal
+import sys
+import time
+import uuid
+from collections import deque
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
+from concurrent.futures import wait as cf_wait
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+from rich.console import Console
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
+
+from uamsim.errors import InputError
+from uamsim.io import write_text
+from uamsim.sweep.spec import RunSpec, Sweep
+from uamsim.sweep.store import DB_NAME, ResultsStore, StoreBusy, arrow_type
+from uamsim.sweep.worker import make_task, run_one
+
+LOST = "lost"  # a run whose worker process died under it
+
+
+@dataclass
+class SweepReport:
+    """What a call of :func:`run_sweep` did."""
+
+    total: int             # runs in the sweep
+    skipped: int           # already recorded before this call
+    done: int              # recorded as done by this call
+    failed: int            # recorded as failed by this call
+    wall_time: float       # s, from the first submission to the last commit
+    coordinator_time: float  # s spent by the coordinator on submitting, collecting, recording
+    executor: str
+
+    @property
+    def executed(self) -> int:
+        return self.done + self.failed
+
+    @property
+    def runs_per_minute(self) -> float:
+        return 60.0 * self.executed / self.wall_time if self.wall_time > 0 else float("nan")
+
+    @property
+    def overhead_per_run(self) -> float:
+        """Coordinator seconds per executed run."""
+        return self.coordinator_time / self.executed if self.executed else float("nan")
+
+
+def _worker_init() -> None:
+    """Local workers die with the coordinator (Linux) and leave Ctrl-C to it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+
+
+class LocalPool:
+    """A pool of local worker processes."""
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+        self._ex = self._new()
+
+    def _new(self) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(self.workers, mp_context=get_context("spawn"),
+                                   initializer=_worker_init)
+
+    def describe(self) -> str:
+        return f"{self.workers} local worker process{'es' if self.workers > 1 else ''}"
+
+    def slots(self) -> int:
+        return self.workers
+
+    def capacity(self) -> int:
+        """Runs kept submitted: one queued behind the busy workers."""
+        return self.workers + 1
+
+    def submit(self, task: dict[str, Any]) -> Future:
+        return self._ex.submit(run_one, task)
+
+    def wait(self, futures: list[Any], timeout: float) -> list[Any]:
+        done, _ = cf_wait(futures, timeout=timeout, return_when=FIRST_COMPLETED)
+        return list(done)
+
+    def outcome(self, fut: Future) -> dict[str, Any] | str:
+        exc = fut.exception()
+        if isinstance(exc, BrokenProcessPool):
+            return LOST
+        if exc is not None:
+            return {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
+        return fut.result()
+
+    def restart(self) -> None:
+        self._ex.shutdown(wait=False, cancel_futures=True)
+        self._ex = self._new()
+
+    def close(self) -> None:
+        self._ex.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskPool:
+    """The workers of a Dask distributed cluster, through a ``Client(address)``."""
+
+    def __init__(self, address: str) -> None:
+        from distributed import Client
+
+        try:
+            self.client = Client(address, timeout="15s", set_as_default=False)
+        except (OSError, TimeoutError) as exc:
+            raise InputError("--scheduler", None, f"cannot reach the Dask scheduler at "
+                             f"{address}: {exc}") from None
+        self.address = address
+        self._slots = 0
+        self._slots_at = 0.0
+
+    def describe(self) -> str:
+        n = len(self.client.scheduler_info().get("workers", {}))
+        return f"Dask cluster {self.address} ({n} workers, {self.slots()} threads)"
+
+    def slots(self) -> int:
+        now = time.monotonic()
+        if now - self._slots_at > 2.0 or self._slots == 0:
+            self._slots = sum(self.client.nthreads().values())
+            self._slots_at = now
+        return self._slots
+
+    def capacity(self) -> int:
+        """Runs kept submitted: twice the threads, to hide the network round trip."""
+        return 2 * self.slots()
+
+    def wait_for_workers(self, console: Console) -> None:
+        if self.slots() == 0:
+            console.print(f"waiting for workers to join {self.address} ...")
+            self.client.wait_for_workers(1)
+            self._slots_at = 0.0
+
+    def submit(self, task: dict[str, Any]) -> Any:
+        key = f"uamsim-run-{task['run_hash']}-{uuid.uuid4().hex[:8]}"
+        return self.client.submit(run_one, task, key=key, pure=False)
+
+    def wait(self, futures: list[Any], timeout: float) -> list[Any]:
+        done = [f for f in futures if f.done()]
+        if not done:
+            time.sleep(min(timeout, 0.05))
+            done = [f for f in futures if f.done()]
+        return done
+
+    def outcome(self, fut: Any) -> dict[str, Any] | str:
+        if fut.status == "finished":
+            return fut.result()
+        try:
+            exc = fut.exception()
+        except BaseException as err:  # cancelled futures raise here
+            exc = err
+        return {"status": "failed", "error": f"{type(exc).__name__}: {exc}"}
+
+    def restart(self) -> None:  # a lost Dask worker is Dask's to handle (KilledWorker)
+        pass
+
+    def close(self) -> None:
+        self.client.close()
+
+
+def _progress(console: Console) -> Progress:
+    return Progress(
+        TextColumn("[bold]sweep"), BarColumn(), MofNCompleteColumn(),
+        TextColumn("[green]done {task.fields[done]}[/] · [red]failed {task.fields[failed]}[/]"
+                   " · running {task.fields[running]}"),
+        TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+        console=console, transient=False)
+
+
+def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
+              scheduler: str | None = None, console: Console | None = None,
+              retry_failed: bool = False, commit_interval: float = 0.5) -> SweepReport:
+    """Run every run of ``sweep`` not yet recorded in ``out_dir``; returns what it did."""
+    console = console or Console(quiet=True)
+    out_dir = Path(out_dir)
+    if workers is not None and workers < 1:
+        raise InputError("--workers", None, "must be >= 1")
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "runs").mkdir(exist_ok=True)
+    write_text(sweep.file.read_text(encoding="utf-8"), out_dir / "sweep.toml")
+    store = ResultsStore(out_dir / DB_NAME)
+    statuses = store.statuses()
+    store.init(sweep.name, sweep.columns)
+
+    def recorded(r: RunSpec) -> bool:
+        s = statuses.get(r.run_hash)
+        return s == "done" or (s == "failed" and not retry_failed)
+
+    todo = [r for r in sweep.runs if not recorded(r)]
+    skipped = len(sweep.runs) - len(todo)
+    axis_types = {sweep.columns[p]: arrow_type([r.params[p] for r in sweep.runs])
+                  for p in sweep.axes}
+    console.print(f"sweep {sweep.name}: {len(sweep.runs)} runs ({', '.join(sweep.stages)}), "
+                  f"{skipped} already recorded, {len(todo)} to run -> {out_dir}")
+    if not todo:
+        return SweepReport(len(sweep.runs), skipped, 0, 0, 0.0, 0.0, "none")
+
+    if scheduler:
+        pool: LocalPool | DaskPool = DaskPool(scheduler)
+        pool.wait_for_workers(console)
+    else:
+        pool = LocalPool(min(workers or os.cpu_count() or 1, len(todo)))
+    console.print(f"executor: {pool.describe()}")
+    try:
+        return _loop(sweep, out_dir, todo, skipped, pool, store, axis_types, console,
+                     commit_interval)
+    finally:
+        pool.close()
+
+
+def _loop(sweep: Sweep, out_dir: Path, todo: list[RunSpec], skipped: int,
+          pool: LocalPool | DaskPool, store: ResultsStore, axis_types: dict[str, pa.DataType],
+          console: Console, commit_interval: float) -> SweepReport:
+    queue: deque[RunSpec] = deque(todo)
+    suspects: deque[RunSpec] = deque()  # lost with a dead worker: retried one at a time
+    solo: RunSpec | None = None
+    inflight: dict[Any, RunSpec] = {}
+    batch: list[dict[str, Any]] = []
+    counts = {"done": 0, "failed": 0}
+    busy = 0.0
+    t_start = time.perf_counter()
+    last_commit = t_start
+
+    def row(run: RunSpec, result: dict[str, Any]) -> dict[str, Any]:
+        base = {"run_hash": run.run_hash, "worker": None, "started_at": None,
+                "finished_at": time.time(), "wall_time": None, "timings": {}, "summary": {},
+                "traffic_metrics": None, "tables": {}, "error": ""}
+        return {"result": base | result, "sweep": sweep.name, "seq": run.seq, "seed": run.seed,
+                "params": {sweep.columns[p]: v for p, v in run.params.items()},
+                "stages": sweep.stages, "run_dir": str(out_dir / "runs" / run.run_hash)}
+
+    def commit(final: bool = False) -> None:
+        nonlocal batch, last_commit, busy
+        if not batch:
+            return
+        try:
+            busy += store.record(batch, axis_types, wait=300.0 if final else 0.2)
+        except StoreBusy:  # a reader holds the file: keep the batch, try again later
+            return
+        for r in batch:
+            counts[r["result"]["status"]] += 1
+        batch = []
+        last_commit = time.perf_counter()
+
+    with _progress(console) as bar:
+        task_id = bar.add_task("", total=len(todo), done=0, failed=0, running=0)
+        try:
+            while queue or suspects or inflight:
+                t0 = time.perf_counter()
+                if solo is None and suspects and not inflight:
+                    solo = suspects.popleft()
+                    inflight[pool.submit(make_task(solo, sweep, _rd(out_dir, solo)))] = solo
+                while solo is None and not suspects and queue \
+                        and len(inflight) < pool.capacity():
+                    run = queue.popleft()
+                    inflight[pool.submit(make_task(run, sweep, _rd(out_dir, run)))] = run
+                busy += time.perf_counter() - t0
+                done = pool.wait(list(inflight), timeout=0.25)
+                t0 = time.perf_counter()
+                lost = False
+                for fut in done:
+                    run = inflight.pop(fut)
+                    out = pool.outcome(fut)
+                    if out == LOST:
+                        lost = True
+                        if run is solo:
+                            batch.append(row(run, {"status": "failed", "error":
+                                                   "the worker process died while running this "
+                                                   "run (out of memory? a crash in native code?)"}))
+                        else:
+                            suspects.append(run)
+                    else:
+                        batch.append(row(run, out))
+                    if run is solo:
+                        solo = None
+                if lost:  # the pool is broken: everything still in flight is lost too
+                    suspects.extend(inflight.values())
+                    inflight.clear()
+                    solo = None
+                    pool.restart()
+                busy += time.perf_counter() - t0
+                if batch and (not inflight or time.perf_counter() - last_commit
+                              >= commit_interval or len(batch) >= 512):
+                    commit(final=not (queue or suspects or inflight))
+                bar.update(task_id, completed=counts["done"] + counts["failed"],
+                           done=counts["done"], failed=counts["failed"],
+                           running=min(len(inflight), pool.slots()))
+            commit(final=True)
+        except KeyboardInterrupt:
+            commit(final=True)
+            console.print(f"interrupted: {counts['done'] + counts['failed']} runs recorded; "
+                          "run the same command again to resume")
+            raise
+        bar.update(task_id, completed=counts["done"] + counts["failed"], done=counts["done"],
+                   failed=counts["failed"], running=0)
+    wall = time.perf_counter() - t_start
+    return SweepReport(len(sweep.runs), skipped, counts["done"], counts["failed"], wall, busy,
+                       pool.describe())
+
+
+def _rd(out_dir: Path, run: RunSpec) -> Path:
+    return out_dir / "runs" / run.run_hash

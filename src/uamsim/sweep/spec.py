@@ -1,0 +1,340 @@
+"""Sweep files: a base scenario, the axes to vary (dotted scenario paths), seeds.
+
+A sweep file is TOML::
+
+    name = "paper_density"              # default: the file's stem
+    base = "paper"                      # packaged scenario name or path (relative to this file)
+    stages = ["traffic"]                # default: every pipeline stage except "report"
+    seeds = 5                           # a count (base seed, base seed + 1, ...) or a list
+    keep_run_dirs = true                # false: run in a temporary folder, keep only the tables
+
+    [set]                               # applied to every run
+    "traffic.stop.valid_flights" = 50
+
+    [axes]                              # Cartesian product of the axes
+    "traffic.level.n_agents" = {start = 10, stop = 50, step = 10}   # inclusive range
+    "traffic.avoidance" = ["mvp", "straight"]
+
+    [[runs]]                            # optional explicit points (each crossed with the axes)
+    "vehicle.file" = "lift_cruise_cora"
+
+The runs are ``runs x product(axes) x seeds``. Every run's scenario is validated through
+:func:`uamsim.scenario.scenario_from_dict` and checked by the stages before anything runs: a
+bad path or value is an :class:`~uamsim.errors.InputError` naming the sweep file and the field.
+A run is identified by the hash of its resolved scenario TOML.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError, field_validator
+
+from uamsim import pipeline
+from uamsim.errors import InputError
+from uamsim.io import read_toml
+from uamsim.resources import resolve
+from uamsim.scenario import Scenario, Section, scenario_from_dict, validation_error
+
+_RANGE_KEYS = {"start", "stop", "step", "num"}
+#: columns of the runs table an axis column may not take
+RESERVED_COLUMNS = {
+    "run_hash", "sweep", "seq", "seed", "params", "status", "error", "stages", "worker",
+    "started_at", "finished_at", "wall_time", "timings", "summary", "run_dir",
+}
+
+
+class FiguresConfig(Section):
+    """Which summary figures the sweep draws at its end (empty: sensible defaults)."""
+
+    metrics: list[str] = []
+    x: str | None = None
+
+
+class SweepFile(Section):
+    name: str | None = None
+    base: str = "paper"
+    stages: list[str] | None = None
+    seeds: int | list[int] | None = None
+    keep_run_dirs: bool = True
+    set: dict[str, Any] = {}
+    axes: dict[str, Any] = {}
+    runs: list[dict[str, Any]] = []
+    figures: FiguresConfig = FiguresConfig()
+
+    @field_validator("seeds")
+    @classmethod
+    def _seeds(cls, value: int | list[int] | None) -> int | list[int] | None:
+        if isinstance(value, int) and value < 1:
+            raise ValueError("a seed count must be >= 1")
+        if isinstance(value, list):
+            if not value:
+                raise ValueError("the seed list is empty")
+            if any(s < 0 for s in value):
+                raise ValueError("seeds must be >= 0")
+            if len(set(value)) != len(value):
+                raise ValueError("the seed list repeats a seed")
+        return value
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One run of a sweep: its hash, position, swept values and resolved scenario."""
+
+    run_hash: str
+    seq: int
+    seed: int
+    params: dict[str, Any]        # dotted path -> resolved (SI) value, in axis order
+    scenario_toml: str
+
+
+@dataclass
+class Sweep:
+    """A planned sweep: every run validated, identified by its hash."""
+
+    name: str
+    file: Path
+    base_source: Path
+    stages: list[str]
+    axes: list[str]               # dotted paths that vary (explicit runs' keys, then [axes])
+    columns: dict[str, str]       # dotted path -> column name in the runs table
+    runs: list[RunSpec]
+    keep_run_dirs: bool = True
+    figures: FiguresConfig = field(default_factory=FiguresConfig)
+    duplicates: int = 0           # points that resolved to a scenario already in the sweep
+
+    def run(self, run_hash: str) -> RunSpec:
+        return next(r for r in self.runs if r.run_hash == run_hash)
+
+
+def run_hash(sc: Scenario) -> str:
+    """The id of a run: a hash of its resolved scenario TOML."""
+    return hashlib.sha256(sc.to_toml().encode("utf-8")).hexdigest()[:16]
+
+
+def flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested TOML tables -> dotted paths; a range table ``{start, stop, step}`` is a leaf."""
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        path = f"{prefix}{key}"
+        if isinstance(value, dict) and value and not _is_range(value):
+            out.update(flatten(value, path + "."))
+        else:
+            out[path] = value
+    return out
+
+
+def _is_range(value: dict[str, Any]) -> bool:
+    return "start" in value and set(value) <= _RANGE_KEYS
+
+
+def axis_values(value: Any, *, file: Path, field: str) -> list[Any]:
+    """The values of one axis: a non-empty list, or an inclusive range table."""
+    if isinstance(value, list):
+        if not value:
+            raise InputError(file, field, "an axis needs at least one value")
+        return value
+    if isinstance(value, dict) and _is_range(value):
+        return _range(value, file=file, field=field)
+    raise InputError(file, field, "an axis is a list of values or a range "
+                     "{start, stop, step} / {start, stop, num}")
+
+
+def _range(spec: dict[str, Any], *, file: Path, field: str) -> list[Any]:
+    for key, v in spec.items():
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise InputError(file, f"{field}.{key}", "range bounds are plain numbers (SI units)")
+    if "stop" not in spec or ("step" in spec) == ("num" in spec):
+        raise InputError(file, field, "a range is {start, stop, step} or {start, stop, num}")
+    start, stop = spec["start"], spec["stop"]
+    if "num" in spec:
+        num = spec["num"]
+        if not isinstance(num, int) or num < 1:
+            raise InputError(file, f"{field}.num", "must be a whole number >= 1")
+        if num == 1:
+            return [start]
+        return [_tidy(start + (stop - start) * i / (num - 1)) for i in range(num)]
+    step = spec["step"]
+    if step == 0 or (stop - start) * step < 0:
+        raise InputError(file, f"{field}.step", "must be non-zero and point from start to stop")
+    n = math.floor((stop - start) / step + 1e-9) + 1
+    if n > 1_000_000:
+        raise InputError(file, field, f"range has {n} values")
+    ints = all(isinstance(v, int) for v in (start, stop, step))
+    return [start + i * step if ints else _tidy(start + i * step) for i in range(n)]
+
+
+def _tidy(x: float) -> float:
+    return float(round(x, 12))
+
+
+def set_path(data: dict[str, Any], path: str, value: Any, *, file: Path, field: str) -> None:
+    """Set ``data[a][b][c] = value`` for ``path = "a.b.c"``; integers index lists."""
+    parts = path.split(".")
+    if any(p == "" for p in parts):
+        raise InputError(file, field, f"{path!r} is not a dotted scenario path")
+    cur: Any = data
+    for i, part in enumerate(parts):
+        last = i == len(parts) - 1
+        if isinstance(cur, list):
+            if not part.isdigit() or int(part) >= len(cur):
+                raise InputError(file, field, f"{'.'.join(parts[:i])!r} is a list: "
+                                 f"{part!r} is not an index of it (0..{len(cur) - 1})")
+            key: Any = int(part)
+        elif isinstance(cur, dict):
+            key = part
+        else:
+            raise InputError(file, field, f"{'.'.join(parts[:i])!r} is a value, not a section")
+        if last:
+            cur[key] = copy.deepcopy(value)
+        else:
+            if isinstance(cur, dict) and cur.get(key) is None:
+                cur[key] = {}
+            cur = cur[key]
+
+
+def get_path(data: Any, path: str) -> Any:
+    """The value at a dotted path of a dumped scenario (``None`` if absent)."""
+    cur = data
+    for part in path.split("."):
+        if isinstance(cur, list) and part.isdigit() and int(part) < len(cur):
+            cur = cur[int(part)]
+        elif isinstance(cur, dict) and part in cur:
+            cur = cur[part]
+        else:
+            return None
+    return cur
+
+
+def _column_names(paths: list[str]) -> dict[str, str]:
+    leaves = [p.split(".")[-1] for p in paths]
+    out = {}
+    for path, leaf in zip(paths, leaves, strict=True):
+        if leaves.count(leaf) == 1 and leaf not in RESERVED_COLUMNS and leaf.isidentifier():
+            out[path] = leaf
+        else:
+            out[path] = "".join(c if c.isalnum() else "_" for c in path)
+    return out
+
+
+def default_stages() -> list[str]:
+    """Every registered stage except the report (per-run reports are for single runs)."""
+    return [s for s in pipeline.STAGE_MODULES if s != "report"]
+
+
+def load_sweep(path: str | Path, *, check: bool = True) -> Sweep:
+    """Read, expand and validate a sweep file (packaged name or path).
+
+    With ``check`` every run's scenario also goes through the stages' ``check`` (once per
+    distinct scenario apart from its seed): nothing runs unless every run can start.
+    """
+    file = resolve("sweeps", path, file=path)
+    raw = read_toml(file)
+    try:
+        spec = SweepFile.model_validate(raw)
+    except ValidationError as exc:
+        raise validation_error(file, exc) from None
+
+    stages = spec.stages if spec.stages is not None else default_stages()
+    if not stages:
+        raise InputError(file, "stages", "no stage to run")
+    for i, s in enumerate(stages):
+        if s not in pipeline.STAGE_MODULES:
+            raise InputError(file, f"stages[{i}]", f"unknown stage {s!r} "
+                             f"(known: {', '.join(pipeline.STAGE_MODULES)})")
+    order = list(pipeline.STAGE_MODULES)
+    stages = sorted(dict.fromkeys(stages), key=order.index)
+
+    base_file = resolve("scenarios", spec.base, base=file.parent, file=file, field="base")
+    base = read_toml(base_file)
+    scenario_from_dict(copy.deepcopy(base), source=base_file)  # the base itself must be valid
+
+    fixed = flatten(spec.set)
+    for p, v in fixed.items():
+        set_path(base, p, v, file=file, field=f"set.{p}")
+    _validate(copy.deepcopy(base), base_file, file, fixed, {p: f"set.{p}" for p in fixed})
+
+    axes = {p: axis_values(v, file=file, field=f"axes.{p}") for p, v in flatten(spec.axes).items()}
+    points = [flatten(r) for r in spec.runs] or [{}]
+    run_keys = list(dict.fromkeys(k for pt in points for k in pt))
+    for p in [*axes, *run_keys]:
+        if p == "seed" or p.startswith("seed."):
+            raise InputError(file, "axes.seed" if p in axes else "runs", "vary seeds with `seeds`")
+    both = set(axes) & set(run_keys)
+    if both:
+        raise InputError(file, f"axes.{sorted(both)[0]}", "is also set in [[runs]]")
+    varied = run_keys + list(axes)
+
+    base_seed = scenario_from_dict(copy.deepcopy(base), source=base_file).seed
+    if spec.seeds is None:
+        seeds = [base_seed]
+    elif isinstance(spec.seeds, int):
+        seeds = [base_seed + i for i in range(spec.seeds)]
+    else:
+        seeds = list(spec.seeds)
+
+    runs: list[RunSpec] = []
+    seen: set[str] = set()
+    checked: set[str] = set()
+    duplicates = 0
+    combos = list(itertools.product(*axes.values())) if axes else [()]
+    for i_pt, point in enumerate(points):
+        for combo in combos:
+            values = dict(point) | dict(zip(axes, combo, strict=True))
+            fields = {p: (f"runs[{i_pt}].{p}" if p in point else f"axes.{p}") for p in values}
+            for seed in seeds:
+                data = copy.deepcopy(base)
+                for p, v in values.items():
+                    set_path(data, p, v, file=file, field=fields[p])
+                data["seed"] = seed
+                sc = _validate(data, base_file, file, values, fields)
+                h = run_hash(sc)
+                if h in seen:
+                    duplicates += 1
+                    continue
+                seen.add(h)
+                if check:
+                    _check(sc, stages, file, values, checked)
+                dumped = sc.model_dump(mode="json")
+                params = {p: get_path(dumped, p) for p in varied}
+                runs.append(RunSpec(h, len(runs), sc.seed, params, sc.to_toml()))
+
+    return Sweep(name=spec.name or file.stem, file=file, base_source=base_file, stages=stages,
+                 axes=varied, columns=_column_names(varied), runs=runs,
+                 keep_run_dirs=spec.keep_run_dirs, figures=spec.figures, duplicates=duplicates)
+
+
+def _validate(data: dict[str, Any], base_file: Path, file: Path, values: dict[str, Any],
+              fields: dict[str, str]) -> Scenario:
+    try:
+        return scenario_from_dict(data, source=base_file)
+    except InputError as exc:
+        where = exc.field or ""
+        for p in sorted(values, key=len, reverse=True):
+            if where == p or where.startswith(p + ".") or where.startswith(p + "[") \
+                    or p.startswith(where + ".") or not where:
+                raise InputError(file, fields[p], f"value {values[p]!r}: {exc.problem}"
+                                 + (f" (scenario field {where})" if where and where != p else "")
+                                 ) from None
+        raise InputError(file, None, f"the base scenario with [set] applied: {exc}") from None
+
+
+def _check(sc: Scenario, stages: list[str], file: Path, values: dict[str, Any],
+           checked: set[str]) -> None:
+    """Run the stages' checks once per scenario apart from its seed (checks read files only)."""
+    key = sc.model_copy(update={"seed": 0}).to_toml()
+    if key in checked:
+        return
+    checked.add(key)
+    for name in stages:
+        try:
+            pipeline.stage_module(name).check(sc)
+        except InputError as exc:
+            point = ", ".join(f"{p} = {v!r}" for p, v in values.items()) or "the base scenario"
+            raise InputError(file, None, f"run with {point}: stage {name}: {exc}") from None

@@ -1,0 +1,282 @@
+"""The results of a sweep in one DuckDB file, written only by the coordinating process.
+
+Tables (every one carries ``run_hash``):
+
+- ``runs``: one row per finished run (``status`` done | failed): its swept values (one column
+  per axis), ``seed``, ``params`` (JSON), ``error``, stage ``timings`` (JSON), ``summary``
+  (the run's summary.json as JSON), worker, start/finish times (UTC) and wall time.
+- ``traffic_metrics``: one row per run, the traffic stage's metrics (``summary["traffic"]``).
+- ``flights_summary``: one row per flight (the run's flights table).
+- ``mission_results``, ``segment_results``: the evaluation's tables, when that stage ran.
+- ``sweep_axes``: which runs columns are swept axes (``path`` -> ``column_name``).
+
+A batch of finished runs is recorded in ONE transaction (old rows of those runs deleted, new
+rows inserted, then commit): a process killed at any moment leaves each run either wholly
+recorded or absent, never half. Tables are created, and columns added, as results arrive, so
+stages that do not exist or did not run simply leave their tables absent.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import duckdb
+import pyarrow as pa
+
+from uamsim.errors import InputError
+
+DB_NAME = "results.duckdb"
+DATA_TABLES = ("traffic_metrics", "flights_summary", "mission_results", "segment_results")
+
+_RUNS_FIXED = [
+    ("run_hash", pa.string()), ("sweep", pa.string()), ("seq", pa.int64()),
+    ("seed", pa.int64()),
+]
+_RUNS_TAIL = [
+    ("params", pa.string()), ("status", pa.string()), ("error", pa.string()),
+    ("stages", pa.string()), ("worker", pa.string()),
+    ("started_at", pa.timestamp("us")), ("finished_at", pa.timestamp("us")),
+    ("wall_time", pa.float64()), ("timings", pa.string()), ("summary", pa.string()),
+    ("run_dir", pa.string()),
+]
+
+
+def arrow_type(values: list[Any]) -> pa.DataType:
+    """One column type for a list of scalar values (None allowed)."""
+    present = [v for v in values if v is not None]
+    if present and all(isinstance(v, bool) for v in present):
+        return pa.bool_()
+    if present and all(isinstance(v, int) and not isinstance(v, bool) for v in present):
+        return pa.int64()
+    if all(isinstance(v, int | float) and not isinstance(v, bool) for v in present):
+        return pa.float64()
+    return pa.string()
+
+
+def _cell(value: Any, typ: pa.DataType) -> Any:
+    if value is None:
+        return None
+    if typ == pa.string() and not isinstance(value, str):
+        return json.dumps(value)
+    if typ == pa.float64():
+        return float(value)
+    return value
+
+
+def column(values: list[Any], typ: pa.DataType | None = None) -> pa.Array:
+    typ = typ or arrow_type(values)
+    return pa.array([_cell(v, typ) for v in values], type=typ)
+
+
+def _ts(seconds: float | None) -> int | None:
+    return None if seconds is None else int(round(seconds * 1e6))
+
+
+def _is_lock_error(exc: Exception) -> bool:
+    return "lock" in str(exc).lower()
+
+
+class StoreBusy(RuntimeError):
+    """Another process (a reader, e.g. ``uamsim query``) holds the DuckDB file."""
+
+
+class ResultsStore:
+    """The ``results.duckdb`` of a sweep directory."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self._columns: dict[str, dict[str, str]] = {}
+
+    @contextmanager
+    def connect(self, read_only: bool = False, wait: float = 30.0
+                ) -> Iterator[duckdb.DuckDBPyConnection]:
+        """A connection; waits (up to ``wait`` s) while another process holds the file."""
+        deadline = time.monotonic() + wait
+        while True:
+            try:
+                con = duckdb.connect(str(self.path), read_only=read_only)
+                break
+            except duckdb.Error as exc:
+                if not _is_lock_error(exc):
+                    raise
+                if time.monotonic() > deadline:
+                    raise StoreBusy(f"{self.path} is held by another process: {exc}") from None
+                time.sleep(0.05)
+        try:
+            yield con
+        finally:
+            con.close()
+
+    def statuses(self) -> dict[str, str]:
+        """run_hash -> status of every recorded run (empty if there is no store yet)."""
+        if not self.path.is_file():
+            return {}
+        with self.connect(read_only=True) as con:
+            if "runs" not in _tables(con):
+                return {}
+            return dict(con.execute("SELECT run_hash, status FROM runs").fetchall())
+
+    def init(self, sweep_name: str, columns: dict[str, str]) -> None:
+        """Create the store (if new) and record which columns are swept axes."""
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        axes = pa.table({
+            "sweep": column([sweep_name] * len(columns), pa.string()),
+            "path": column(list(columns), pa.string()),
+            "column_name": column(list(columns.values()), pa.string()),
+            "position": column(list(range(len(columns))), pa.int64()),
+        })
+        with self.connect() as con:
+            con.begin()
+            try:
+                if "sweep_axes" in _tables(con):
+                    con.execute("DELETE FROM sweep_axes WHERE sweep = ?", [sweep_name])
+                _insert(con, "sweep_axes", axes, {})
+                con.commit()
+            except BaseException:
+                con.rollback()
+                raise
+
+    def record(self, rows: list[dict[str, Any]], axis_types: dict[str, pa.DataType],
+               wait: float = 30.0) -> float:
+        """Record finished runs in one transaction; returns the seconds it took.
+
+        Each row: ``result`` (from :func:`~uamsim.sweep.worker.run_one`), ``sweep``, ``seq``,
+        ``seed``, ``params`` (column name -> value), ``stages``, ``run_dir``.
+        """
+        t0 = time.perf_counter()
+        if not rows:
+            return 0.0
+        runs = runs_table(rows, axis_types)
+        data = data_tables([r["result"] for r in rows])
+        hashes = pa.table({"run_hash": runs.column("run_hash")})
+        with self.connect(wait=wait) as con:
+            con.begin()
+            try:
+                existing = _tables(con)
+                con.register("_hashes", hashes)
+                for name in ("runs", *DATA_TABLES):
+                    if name in existing:
+                        con.execute(f'DELETE FROM "{name}" WHERE run_hash IN '
+                                    "(SELECT run_hash FROM _hashes)")
+                _insert(con, "runs", runs, self._columns)
+                for name, table in data.items():
+                    _insert(con, name, table, self._columns)
+                con.commit()
+            except BaseException:
+                self._columns.clear()  # the rolled-back DDL may have filled it
+                con.rollback()
+                raise
+        return time.perf_counter() - t0
+
+
+def runs_table(rows: list[dict[str, Any]], axis_types: dict[str, pa.DataType]) -> pa.Table:
+    """The ``runs`` rows of a batch as an Arrow table."""
+    res = [r["result"] for r in rows]
+    cols: dict[str, pa.Array] = {
+        "run_hash": column([r["run_hash"] for r in res], pa.string()),
+        "sweep": column([r["sweep"] for r in rows], pa.string()),
+        "seq": column([r["seq"] for r in rows], pa.int64()),
+        "seed": column([r["seed"] for r in rows], pa.int64()),
+    }
+    for name, typ in axis_types.items():
+        cols[name] = column([r["params"].get(name) for r in rows], typ)
+    tail = {
+        "params": [json.dumps(r["params"]) for r in rows],
+        "status": [x["status"] for x in res],
+        "error": [x["error"] for x in res],
+        "stages": [",".join(r["stages"]) for r in rows],
+        "worker": [x.get("worker") for x in res],
+        "started_at": [_ts(x.get("started_at")) for x in res],
+        "finished_at": [_ts(x.get("finished_at")) for x in res],
+        "wall_time": [x.get("wall_time") for x in res],
+        "timings": [json.dumps(x.get("timings") or {}) for x in res],
+        "summary": [json.dumps(x.get("summary") or {}, allow_nan=True) for x in res],
+        "run_dir": [r["run_dir"] for r in rows],
+    }
+    for name, typ in _RUNS_TAIL:
+        cols[name] = pa.array(tail[name], type=typ)
+    return pa.table(cols)
+
+
+def data_tables(results: list[dict[str, Any]]) -> dict[str, pa.Table]:
+    """The per-kind tables of a batch of results (kinds no run produced are absent)."""
+    out: dict[str, pa.Table] = {}
+    done = [r for r in results if r["status"] == "done"]
+    metrics = [(r["run_hash"], r["traffic_metrics"]) for r in done if r.get("traffic_metrics")]
+    if metrics:
+        keys = list(dict.fromkeys(k for _, m in metrics for k in m))
+        cols = {"run_hash": column([h for h, _ in metrics], pa.string())}
+        for k in keys:
+            if k == "run_hash":
+                continue
+            values = [m.get(k) for _, m in metrics]
+            cols[k] = column(values)
+        out["traffic_metrics"] = pa.table(cols)
+    for name in ("flights_summary", "mission_results", "segment_results"):
+        parts = []
+        for r in done:
+            t = r["tables"].get(name)
+            if t is not None:
+                t = t.replace_schema_metadata(None)
+                if "run_hash" in t.column_names:
+                    t = t.drop(["run_hash"])
+                parts.append(t.add_column(0, "run_hash",
+                                          pa.array([r["run_hash"]] * t.num_rows, pa.string())))
+        if parts:
+            out[name] = pa.concat_tables(parts, promote_options="permissive")
+    return out
+
+
+def _tables(con: duckdb.DuckDBPyConnection) -> set[str]:
+    return {r[0] for r in con.execute(
+        "SELECT table_name FROM information_schema.tables WHERE table_schema = 'main'"
+    ).fetchall()}
+
+
+def _insert(con: duckdb.DuckDBPyConnection, name: str, table: pa.Table,
+            cache: dict[str, dict[str, str]]) -> None:
+    """Append ``table`` to ``name`` by column name, creating it or adding columns as needed.
+
+    A BIGINT column that receives non-integral numbers is widened to DOUBLE.
+    """
+    con.register("_batch", table)
+    try:
+        if name not in cache:
+            cols = dict(con.execute(
+                "SELECT column_name, data_type FROM information_schema.columns "
+                "WHERE table_schema = 'main' AND table_name = ? ORDER BY ordinal_position",
+                [name]).fetchall())
+            if not cols:
+                con.execute(f'CREATE TABLE "{name}" AS SELECT * FROM _batch LIMIT 0')
+                cols = _batch_types(con)
+            cache[name] = cols
+        known = cache[name]
+        batch = _batch_types(con)
+        for c, typ in batch.items():
+            if c not in known:
+                con.execute(f'ALTER TABLE "{name}" ADD COLUMN "{c}" {typ}')
+                known[c] = typ
+            elif known[c] == "BIGINT" and typ == "DOUBLE":
+                con.execute(f'ALTER TABLE "{name}" ALTER "{c}" TYPE DOUBLE')
+                known[c] = typ
+        con.execute(f'INSERT INTO "{name}" BY NAME SELECT * FROM _batch')
+    finally:
+        con.unregister("_batch")
+
+
+def _batch_types(con: duckdb.DuckDBPyConnection) -> dict[str, str]:
+    return dict(con.execute("SELECT column_name, column_type FROM "
+                            "(DESCRIBE SELECT * FROM _batch)").fetchall())
+
+
+def open_read_only(sweep_dir: Path) -> ResultsStore:
+    """The store of a sweep directory; an InputError if it has none."""
+    path = Path(sweep_dir) / DB_NAME
+    if not path.is_file():
+        raise InputError(sweep_dir, None, f"no {DB_NAME} here (run `uamsim sweep` first)")
+    return ResultsStore(path)

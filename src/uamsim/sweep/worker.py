@@ -1,0 +1,123 @@
+"""What a worker does for one run: run the pipeline, read back the small tables, return them.
+
+:func:`run_one` is the only function shipped to workers (local processes or Dask workers), so
+it takes and returns plain picklable data. It never raises for a failing run: the error comes
+back as ``status = "failed"`` and the coordinator records it.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import os
+import shutil
+import socket
+import tempfile
+import time
+import tomllib
+import traceback
+from pathlib import Path
+from typing import Any
+
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+#: result table -> file of the run directory it is read from
+RUN_TABLES = {
+    "flights_summary": "flights.parquet",
+    "mission_results": "mission_results.parquet",
+    "segment_results": "segment_results.parquet",
+}
+
+
+def make_task(run: Any, sweep: Any, run_dir: Path) -> dict[str, Any]:
+    """The picklable description of one run (a :class:`~uamsim.sweep.spec.RunSpec`)."""
+    from uamsim import pipeline
+
+    return {
+        "run_hash": run.run_hash,
+        "scenario_toml": run.scenario_toml,
+        "source": str(sweep.base_source),
+        "stages": list(sweep.stages),
+        "stage_modules": {s: pipeline.STAGE_MODULES[s] for s in sweep.stages},
+        "run_dir": str(Path(run_dir).resolve()),
+        "keep_run_dir": bool(sweep.keep_run_dirs),
+    }
+
+
+def run_one(task: dict[str, Any]) -> dict[str, Any]:
+    """Run one scenario of a sweep; returns its status, timings, summary and small tables."""
+    started = time.time()
+    t0 = time.perf_counter()
+    out: dict[str, Any] = {
+        "run_hash": task["run_hash"], "status": "done", "error": "",
+        "worker": f"{socket.gethostname()}:{os.getpid()}", "started_at": started,
+        "timings": {}, "summary": {}, "traffic_metrics": None, "tables": {},
+    }
+    tmp: str | None = None
+    try:
+        from rich.console import Console
+
+        from uamsim import pipeline
+        from uamsim.scenario import scenario_from_dict
+        from uamsim.sweep.spec import run_hash
+
+        pipeline.STAGE_MODULES.update(task["stage_modules"])  # the coordinator's registry
+        for module in task["stage_modules"].values():
+            importlib.import_module(module)
+        sc = scenario_from_dict(tomllib.loads(task["scenario_toml"]),
+                                source=Path(task["source"]) if task["source"] else None)
+        if run_hash(sc) != task["run_hash"]:
+            raise RuntimeError("the scenario resolves differently on this worker "
+                               "(is the same uamsim version installed everywhere?)")
+        if task["keep_run_dir"]:
+            run_dir = Path(task["run_dir"])
+            if run_dir.exists():  # left by an interrupted attempt: start clean
+                shutil.rmtree(run_dir)
+        else:
+            tmp = tempfile.mkdtemp(prefix=f"uamsim-{task['run_hash']}-")
+            run_dir = Path(tmp)
+        summaries = pipeline.run_pipeline(sc, run_dir, stages=task["stages"],
+                                          console=Console(quiet=True))
+        out.update(collect(run_dir, summaries))
+    except Exception as exc:  # a failing run is data, not a crash of the sweep
+        out["status"] = "failed"
+        tb = traceback.format_exception(exc)
+        out["error"] = f"{type(exc).__name__}: {exc}\n" + "".join(tb[-6:])
+    finally:
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+    out["finished_at"] = time.time()
+    out["wall_time"] = time.perf_counter() - t0
+    return out
+
+
+def collect(run_dir: Path, summaries: dict[str, Any]) -> dict[str, Any]:
+    """The small results of a finished run directory (tables that are absent are skipped)."""
+    summary_path = run_dir / "summary.json"
+    summary = (json.loads(summary_path.read_text(encoding="utf-8"))
+               if summary_path.is_file() else dict(summaries))
+    tables: dict[str, pa.Table] = {}
+    for name, filename in RUN_TABLES.items():
+        path = run_dir / filename
+        if path.is_file():
+            tables[name] = pq.read_table(path)
+    traffic = summary.get("traffic")
+    return {
+        "summary": summary,
+        "timings": dict(summary.get("timings") or summaries.get("timings") or {}),
+        "traffic_metrics": flat_scalars(traffic) if isinstance(traffic, dict) else None,
+        "tables": tables,
+    }
+
+
+def flat_scalars(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Scalar entries of a (nested) dict, nested keys joined with ``_``."""
+    out: dict[str, Any] = {}
+    for key, value in d.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            out.update(flat_scalars(value, name + "_"))
+        elif value is None or isinstance(value, bool | int | float | str):
+            out[name] = value
+    return out

@@ -1,0 +1,91 @@
+"""Helpers of the sweep tests: tiny sweep files, a probe stage, reading a store back.
+
+The probe stage (registered in ``pipeline.STAGE_MODULES`` by the tests that use it, and sent
+to the workers through the task) raises for ``n_agents == PROBE_FAIL_AGENTS``, so a sweep has
+a run that fails inside a stage after passing validation.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import duckdb
+import pandas as pd
+
+PROBE_FAIL_AGENTS = 4
+#: columns that legitimately differ between two executions of the same run
+VOLATILE = {"worker", "started_at", "finished_at", "wall_time", "timings", "summary", "run_dir"}
+
+TINY_SCENARIO = """\
+name = "tiny"
+seed = 3
+[airspace]
+width = "8 km"
+[traffic.level]
+n_agents = 5
+ramp_time = "100 s"
+[traffic.stop]
+valid_flights = {valid_flights}
+"""
+
+
+def check(sc: Any) -> None:
+    """The probe needs nothing."""
+
+
+def run(sc: Any, run_dir: Path, console: Any) -> dict:
+    """Fail for the probe's n_agents value, else report it."""
+    if sc.traffic.level.n_agents == PROBE_FAIL_AGENTS:
+        raise RuntimeError(f"probe: refusing n_agents = {PROBE_FAIL_AGENTS}")
+    return {"n_agents": sc.traffic.level.n_agents}
+
+
+def write_sweep(folder: Path, body: str, *, valid_flights: int = 5) -> Path:
+    """A tiny base scenario and a sweep file ``sweep.toml`` using it, in ``folder``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "tiny.toml").write_text(TINY_SCENARIO.format(valid_flights=valid_flights))
+    path = folder / "sweep.toml"
+    path.write_text('base = "tiny.toml"\n' + body)
+    return path
+
+
+def connect(db: Path, wait: float = 30.0) -> duckdb.DuckDBPyConnection:
+    """A read-only connection, waiting while the coordinator writes."""
+    deadline = time.monotonic() + wait
+    while True:
+        try:
+            return duckdb.connect(str(db), read_only=True)
+        except duckdb.Error:
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(0.02)
+
+
+ORDER = {"runs": ["run_hash"], "traffic_metrics": ["run_hash"],
+         "flights_summary": ["run_hash", "flight_id"],
+         "mission_results": ["run_hash", "mission_id"],
+         "segment_results": ["run_hash", "mission_id", "seq"], "sweep_axes": ["path"]}
+
+
+def tables_of(sweep_dir: Path) -> dict[str, pd.DataFrame]:
+    """Every table of a sweep's store, volatile columns dropped, rows in a canonical order."""
+    con = connect(Path(sweep_dir) / "results.duckdb")
+    try:
+        names = [r[0] for r in con.execute("SHOW TABLES").fetchall()]
+        out = {}
+        for name in names:
+            df = con.execute(f'SELECT * FROM "{name}"').df()
+            df = df.drop(columns=[c for c in df.columns if c in VOLATILE])
+            df = df[sorted(df.columns)]
+            out[name] = df.sort_values(ORDER.get(name, list(df.columns))).reset_index(drop=True)
+        return out
+    finally:
+        con.close()
+
+
+def assert_same_tables(a: dict[str, pd.DataFrame], b: dict[str, pd.DataFrame]) -> None:
+    assert sorted(a) == sorted(b)
+    for name in a:
+        pd.testing.assert_frame_equal(a[name], b[name], check_like=False, obj=name)
