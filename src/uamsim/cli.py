@@ -76,6 +76,28 @@ def run(scenario: ScenarioArg = None, out: OutOpt = None, seed: SeedOpt = None) 
 RunDirArg = Annotated[Path, typer.Argument(help="Run directory written by the traffic stage.")]
 ProfileOpt = Annotated[str | None, typer.Option(
     "--profile", help="Mission profile TOML file or packaged name (default: the scenario's).")]
+VehicleOpt = Annotated[str | None, typer.Option(
+    "--vehicle", help="Vehicle TOML file or packaged name (default: the scenario's).")]
+
+
+@app.command()
+@guarded
+def evaluate(run_dir: RunDirArg, vehicle: VehicleOpt = None) -> None:
+    """Fly a run's dilated missions on the vehicle model: feasibility, energy, throttle."""
+    from uamsim.io import read_table
+    from uamsim.pipeline import run_pipeline
+    from uamsim.scenario import load_scenario
+
+    scenario_file = run_dir / "scenario.toml"
+    if not scenario_file.is_file():
+        raise InputError(scenario_file, None, "file not found (run the traffic stage first)")
+    read_table(run_dir / "segments.parquet")  # missing -> one line, before anything is written
+    sc = load_scenario(scenario_file)
+    if vehicle is not None:
+        from uamsim.resources import resolve
+
+        sc.vehicle.file = str(resolve("vehicles", vehicle, file="--vehicle").resolve())
+    run_pipeline(sc, run_dir, stages=["evaluation"], console=console)
 
 
 @app.command()

@@ -23,6 +23,7 @@ from uamsim.scenario import Scenario
 STAGE_MODULES: dict[str, str] = {
     "traffic": "uamsim.traffic.stage",
     "dilation": "uamsim.dilation.stage",
+    "evaluation": "uamsim.performance.stage",
 }
 ALL_STAGES: tuple[str, ...] = tuple(STAGE_MODULES)
 

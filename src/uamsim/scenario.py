@@ -204,15 +204,38 @@ class DilationConfig(Section):
 
 
 class VehicleConfig(Section):
+    """The vehicle flown by the performance stage: a packaged name or a TOML path (relative
+    paths are relative to the scenario file)."""
+
     file: str = "lift_cruise_cora"
 
 
 class EvaluationConfig(Section):
-    """Settings of the performance stage (owned by uamsim.performance)."""
+    """Settings of the performance stage (owned by uamsim.performance).
+
+    points_per_segment: evaluation points per segment, evenly spaced in time, both ends
+    included (the time grid). continue_after_failure: if true, every segment is still flown
+    after a mission's first failure (battery state carried on, for plots); if false, segments
+    after the first failed one are not flown (reason ``not_flown``, no timeseries rows).
+    chunk_missions: missions evaluated together in one vectorized batch (memory bound only;
+    results do not depend on it).
+    """
+
+    points_per_segment: int = Field(9, ge=3, le=1000)
+    continue_after_failure: bool = True
+    chunk_missions: int = Field(2000, ge=1)
 
 
 class ReportConfig(Section):
+    """Settings of the report stage (owned by uamsim.report; see docs/report.md)."""
+
+    # imperial: the paper's ft, mph, ft/min with ranges in km; metric: m, km/h, m/s, km
     units: Literal["imperial", "metric"] = "imperial"
+    distance: Literal["km", "mi"] = "km"  # unit of mission range and map axes
+    dpi: int = Field(150, ge=50, le=600)  # PNG resolution
+    replay: bool = True  # write replay.html
+    replay_max_samples: int = Field(1_500_000, ge=1000)  # cap on embedded trajectory samples
+    profile_points: int = Field(240, ge=10, le=5000)  # per mission, for the HTML profile plots
 
 
 class Scenario(Section):

@@ -213,6 +213,8 @@ class Vehicle(_Part):
             raise ValueError("need exactly one rotor group with role 'lift'")
         if roles.count("forward") > 1:
             raise ValueError("at most one rotor group with role 'forward'")
+        if self.wing is not None and roles.count("forward") == 0:
+            raise ValueError("a vehicle with a wing needs a rotor group with role 'forward'")
         names = [g.name for g in self.rotors]
         if len(set(names)) != len(names):
             raise ValueError("rotor group names must be unique")

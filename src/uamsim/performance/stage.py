@@ -1,0 +1,99 @@
+"""The evaluation stage of the pipeline: fly the dilated missions on the scenario's vehicle.
+
+Reads ``segments.parquet``; writes ``timeseries.parquet``, ``segment_results.parquet`` and
+``mission_results.parquet``; prints the paper's Table 2 (feasible / infeasible missions for
+the UTM alone and with the vehicle model, infeasible ones split by failing segment and
+reason).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+from rich.console import Console
+from rich.table import Table
+
+from uamsim.io import read_table, write_json, write_table
+from uamsim.performance.solver.evaluate import EvaluationResult, evaluate
+from uamsim.performance.solver.powertrain import powertrain
+from uamsim.scenario import Scenario
+from uamsim.schemas import MISSION_RESULTS, SEGMENT_KINDS, SEGMENT_RESULTS, TIMESERIES, conform
+from uamsim.vehicles import Vehicle, load_vehicle
+
+
+def vehicle_of(sc: Scenario) -> Vehicle:
+    """The scenario's vehicle, loaded and with its motors sized (InputError if bad)."""
+    v = load_vehicle(sc.vehicle.file, base=sc.base_dir, file=sc.source or "<scenario>",
+                     field="vehicle.file")
+    powertrain(v, file=sc.vehicle.file)
+    return v
+
+
+def check(sc: Scenario) -> None:
+    """The vehicle file exists, parses, validates and its motors can be sized."""
+    vehicle_of(sc)
+
+
+def table2(result: EvaluationResult) -> tuple[Table, Table | None]:
+    """The paper's Table 2 for this run, and the split of infeasible missions."""
+    mis = result.mission_results
+    n = len(mis)
+    n_ok = int(mis["feasible"].sum())
+    t = Table(title="Mission feasibility (paper Table 2)")
+    t.add_column("simulation framework")
+    t.add_column("feasible missions", justify="right")
+    t.add_column("infeasible missions", justify="right")
+    t.add_row("UTM simulator alone", str(n), "0")
+    t.add_row(f"UTM + vehicle model ({result.info.get('vehicle', '')})", str(n_ok), str(n - n_ok))
+    bad = mis[~mis["feasible"]]
+    if bad.empty:
+        return t, None
+    split = Table(title="Infeasible missions by first failed segment and reason")
+    split.add_column("segment")
+    split.add_column("reason")
+    split.add_column("missions", justify="right")
+    counts = bad.groupby(["first_failed_segment", "reason"]).size().reset_index(name="n")
+    order = {k: i for i, k in enumerate(SEGMENT_KINDS)}
+    counts = counts.sort_values(["first_failed_segment", "n"],
+                                key=lambda s: s.map(order) if s.name == "first_failed_segment"
+                                else -s)
+    for row in counts.itertuples():
+        split.add_row(row.first_failed_segment, row.reason, str(row.n))
+    return t, split
+
+
+def write_result(result: EvaluationResult, run_dir: Path) -> None:
+    """Write the three evaluation tables (atomically)."""
+    write_table(conform(result.timeseries, TIMESERIES), run_dir / "timeseries.parquet")
+    write_table(conform(result.segment_results, SEGMENT_RESULTS),
+                run_dir / "segment_results.parquet")
+    write_table(conform(result.mission_results, MISSION_RESULTS),
+                run_dir / "mission_results.parquet")
+
+
+def summary(result: EvaluationResult) -> dict:
+    mis = result.mission_results
+    bad = mis[~mis["feasible"]]
+    by_seg = bad.groupby("first_failed_segment").size().to_dict()
+    by_reason = bad.groupby("reason").size().to_dict()
+    return {"missions": int(len(mis)), "feasible": int(mis["feasible"].sum()),
+            "infeasible": int(len(bad)), "infeasible_by_segment": by_seg,
+            "infeasible_by_reason": by_reason, **result.info}
+
+
+def run(sc: Scenario, run_dir: Path, console: Console) -> dict:
+    """Evaluate ``run_dir/segments.parquet`` on the scenario's vehicle; returns a summary."""
+    run_dir = Path(run_dir)
+    vehicle = vehicle_of(sc)
+    segments: pd.DataFrame = read_table(run_dir / "segments.parquet")
+    result = evaluate(segments, vehicle, sc.evaluation)
+    result.info["vehicle"] = vehicle.name
+    write_result(result, run_dir)
+    out = summary(result)
+    write_json(out, run_dir / "evaluation_summary.json")
+    main, split = table2(result)
+    console.print(main)
+    if split is not None:
+        console.print(split)
+    return out
