@@ -23,6 +23,11 @@ class AvoidanceParams:
     lookahead: float | None = None
     ignore_past_cpa: bool = False
     head_on_threshold: float = 10.0
+    v_max: float = np.inf  # speed bound (ORCA solves within it)
+    dt: float = 10.0  # time step (ORCA's collision case)
+    orca_horizon: float = 250.0
+    orca_neighbours: int = 10
+    orca_radius_factor: float = 1.01
 
 
 @register("avoidance", "straight")
@@ -37,38 +42,50 @@ def mvp_pair_corrections(dp: np.ndarray, dv: np.ndarray,
     """MVP velocity correction of the ownship for each (ownship, intruder) pair.
 
     Modified Voltage Potential as in Ramee & Mavris (SciTech 2021) after Eby (1994); see
-    shared/reference/utm_simulator.md. ``dp = p_own - p_intr``, ``dv = vd_own - v_intr``.
-    The closest point of approach (CPA) is computed for straight-line motion; the ownship is
-    pushed along the CPA miss vector just enough for the miss distance to reach 1.1 R.
-    Head-on encounters (miss distance <= threshold) are pushed to the left of the line of
+    shared/reference/utm_simulator.md. ``dp = p_own - p_intr``, ``dv = vd_own - v_intr``
+    ((m, 2) arrays). The closest point of approach (CPA) is computed for straight-line motion;
+    the ownship is pushed along the CPA miss vector just enough for the miss distance to reach
+    1.1 R. Head-on encounters (miss distance <= threshold) are pushed to the left of the line of
     sight, so both agents of a symmetric pair turn the same way relative to themselves.
     Options (off in the original): ``lookahead`` ignores CPAs further ahead than it;
     ``ignore_past_cpa`` ignores intruders whose CPA is already past.
     """
+    out = np.zeros_like(dp)
+    fx, fy = _mvp_components(dp[:, 0], dp[:, 1], dv[:, 0], dv[:, 1], params)
+    out[:, 0], out[:, 1] = fx, fy
+    return out
+
+
+def _mvp_components(dpx: np.ndarray, dpy: np.ndarray, dvx: np.ndarray, dvy: np.ndarray,
+                    params: AvoidanceParams) -> tuple[np.ndarray, np.ndarray]:
+    """mvp_pair_corrections on 1-D component arrays (cheaper than (m, 2) arrays)."""
     R = params.min_separation
     Rp = 1.1 * R
-    dist = np.hypot(dp[:, 0], dp[:, 1])
-    dv2 = np.einsum("ij,ij->i", dv, dv)
+    fx = np.zeros_like(dpx)
+    fy = np.zeros_like(dpx)
+    dv2 = dvx * dvx + dvy * dvy
     with np.errstate(invalid="ignore", divide="ignore"):
-        tcpa = np.where(dv2 > 0.0, -np.einsum("ij,ij->i", dp, dv) / dv2, 0.0)
-    dcpa = dp + dv * tcpa[:, None]
-    h = np.hypot(dcpa[:, 0], dcpa[:, 1])
-    active = (h < R) & (dist <= params.sensing_radius) & (dist > 0.0)
+        tcpa = np.where(dv2 > 0.0, -(dpx * dvx + dpy * dvy) / dv2, 0.0)
+    cx = dpx + dvx * tcpa
+    cy = dpy + dvy * tcpa
+    h2 = cx * cx + cy * cy
+    d2 = dpx * dpx + dpy * dpy
+    active = (h2 < R * R) & (d2 <= params.sensing_radius ** 2) & (d2 > 0.0)
     if params.ignore_past_cpa:
         active &= tcpa > 0.0
     if params.lookahead is not None:
         active &= tcpa <= params.lookahead
-    out = np.zeros_like(dp)
-    if not active.any():
-        return out
-    dp, dcpa, h, tcpa, dist = dp[active], dcpa[active], h[active], tcpa[active], dist[active]
+    idx = np.flatnonzero(active)
+    if idx.size == 0:
+        return fx, fy
+    dpx, dpy, cx, cy, tcpa = dpx[idx], dpy[idx], cx[idx], cy[idx], tcpa[idx]
+    h, dist = np.sqrt(h2[idx]), np.sqrt(d2[idx])
     thr = params.head_on_threshold
     head_on = h <= thr
     if head_on.any():
         # 'thr' metres perpendicular to the line of sight, always rotated +90 degrees
-        unit = dp / dist[:, None]
-        perp = np.stack([-unit[:, 1], unit[:, 0]], axis=1) * thr
-        dcpa = np.where(head_on[:, None], perp, dcpa)
+        cx = np.where(head_on, -dpy / dist * thr, cx)
+        cy = np.where(head_on, dpx / dist * thr, cy)
         h = np.where(head_on, thr, h)
     far = dist > Rp
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -76,21 +93,24 @@ def mvp_pair_corrections(dp: np.ndarray, dv: np.ndarray,
         needed = np.where(far, Rp / np.cos(ang) - h, np.where(tcpa > 0.0, Rp - h, 0.0))
         t_abs = np.abs(tcpa)
         scale = np.where(t_abs > 1e-9, needed / (t_abs * h), 0.0)
-    out[active] = dcpa * scale[:, None]
-    return out
+    fx[idx] = cx * scale
+    fy[idx] = cy * scale
+    return fx, fy
 
 
 @register("avoidance", "mvp")
 def mvp(p: np.ndarray, v: np.ndarray, vd: np.ndarray, own: np.ndarray, intr: np.ndarray,
         params: AvoidanceParams) -> np.ndarray:
     """MVP resolution summed over all intruders: v = vd + sum_i dV_i (see mvp_pair_corrections)."""
-    if own.size == 0:
-        return vd.copy()
-    dv_pairs = mvp_pair_corrections(p[own] - p[intr], vd[own] - v[intr], params)
-    n = len(p)
     out = vd.copy()
-    out[:, 0] += np.bincount(own, weights=dv_pairs[:, 0], minlength=n)
-    out[:, 1] += np.bincount(own, weights=dv_pairs[:, 1], minlength=n)
+    if own.size == 0:
+        return out
+    px, py, vx, vy = p[:, 0], p[:, 1], v[:, 0], v[:, 1]
+    fx, fy = _mvp_components(px[own] - px[intr], py[own] - py[intr],
+                             vd[own, 0] - vx[intr], vd[own, 1] - vy[intr], params)
+    n = len(p)
+    out[:, 0] += np.bincount(own, weights=fx, minlength=n)
+    out[:, 1] += np.bincount(own, weights=fy, minlength=n)
     return out
 
 

@@ -59,11 +59,22 @@ def _perimeter(sc: Scenario, n: int, rng: np.random.Generator) -> tuple[np.ndarr
     return orig, dest
 
 
+_PORTS: dict[int, tuple[list, np.ndarray, np.ndarray]] = {}
+
+
+def _port_arrays(ports: list) -> tuple[np.ndarray, np.ndarray]:
+    """Vertiport positions and normalized weights, built once per vertiport list."""
+    cached = _PORTS.get(id(ports))
+    if cached is None or cached[0] is not ports:
+        xy = np.array([[p.x, p.y] for p in ports])
+        w = np.array([p.weight for p in ports])
+        cached = _PORTS[id(ports)] = (ports, xy, w / w.sum())
+    return cached[1], cached[2]
+
+
 def _vertiports(sc: Scenario, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     ports = sc.demand.vertiports
-    xy = np.array([[p.x, p.y] for p in ports])
-    w = np.array([p.weight for p in ports])
-    w = w / w.sum()
+    xy, w = _port_arrays(ports)
     a = rng.choice(len(ports), size=n, p=w)
     b = rng.choice(len(ports), size=n, p=w)
     same = a == b

@@ -97,12 +97,16 @@ class Simulation:
         self.R = tr.min_separation
         self.rng = np.random.default_rng(np.random.SeedSequence([sc.seed, 0x7AFF1C]))
         self.access = registry.get("access", tr.access)
+        self.access_needs_tree = tr.access != "none"
         self.avoid = registry.get("avoidance", tr.avoidance)
         self.structure = registry.get("structure", sc.airspace.structure)
+        self.layered = sc.airspace.structure != "free"  # pairs must share a layer to interact
         self.params = AvoidanceParams(
             min_separation=self.R, sensing_radius=tr.sensing_radius,
             lookahead=tr.mvp.lookahead, ignore_past_cpa=tr.mvp.ignore_past_cpa,
-            head_on_threshold=tr.mvp.head_on_threshold)
+            head_on_threshold=tr.mvp.head_on_threshold, v_max=tr.v_max, dt=self.dt,
+            orca_horizon=tr.orca.horizon, orca_neighbours=tr.orca.max_neighbours,
+            orca_radius_factor=tr.orca.radius_factor)
         # pairs that can come within R during a step must be found even if beyond sensing
         self.pair_radius = max(tr.sensing_radius, self.R + 2 * tr.v_max * self.dt)
         self.progress = progress
@@ -172,10 +176,11 @@ class Simulation:
             self._create(len(times), np.asarray(times))
 
     # ---------------------------------------------------------------- loop
-    def _take_off(self, tree: cKDTree | None) -> None:
+    def _take_off(self) -> None:
         if self.waiting.size == 0:
             return
         origins = self.f["orig"][self.waiting]
+        tree = cKDTree(self.p) if self.access_needs_tree and self.air.size else None
         ok = self.access(origins, tree, self.R)
         go = self.waiting[ok]
         if go.size:
@@ -193,17 +198,17 @@ class Simulation:
         with np.errstate(invalid="ignore", divide="ignore"):
             return np.where(d[:, None] > 0, to_goal * (speed / d)[:, None], 0.0)
 
-    def step(self, tree: cKDTree | None) -> cKDTree | None:
-        """Advance one time step; returns the k-d tree of the new airborne positions."""
+    def step(self) -> None:
+        """Advance one time step."""
         tr = self.sc.traffic
-        self._take_off(tree)
+        self._take_off()
         n = self.air.size
         if n:
             vd = self._desired()
             tree_now = cKDTree(self.p) if n > 1 else None
             pairs = (tree_now.query_pairs(self.pair_radius, output_type="ndarray")
                      if tree_now is not None else np.zeros((0, 2), dtype=np.int64))
-            if len(pairs):
+            if len(pairs) and self.layered:
                 layer = self.f["layer"][self.air]
                 pairs = pairs[layer[pairs[:, 0]] == layer[pairs[:, 1]]]
             own = np.concatenate([pairs[:, 0], pairs[:, 1]])
@@ -214,9 +219,14 @@ class Simulation:
             if tr.record_trajectories:
                 self.traj.append((self.air.copy(), np.full(n, self.t), self.p[:, 0].copy(),
                                   self.p[:, 1].copy(), v_new[:, 0].copy(), v_new[:, 1].copy()))
+            # only pairs closer than R + 2 v_max dt can come within R during the step
             i, j = pairs[:, 0], pairs[:, 1]
-            los, t1, t2, dmin = step_los(self.p[i] - self.p[j], v_new[i] - v_new[j],
-                                         self.dt, self.R)
+            px, py = self.p[:, 0], self.p[:, 1]
+            gx, gy = px[i] - px[j], py[i] - py[j]
+            near = np.flatnonzero(gx * gx + gy * gy < (self.R + 2 * tr.v_max * self.dt) ** 2)
+            i, j = i[near], j[near]
+            gap = np.stack([gx[near], gy[near]], axis=1)
+            los, t1, t2, dmin = step_los(gap, v_new[i] - v_new[j], self.dt, self.R)
             self.episodes.update(self.air[i[los]], self.air[j[los]], self.t + t1[los],
                                  self.t + t2[los], dmin[los], self.t)
             self.p = self.p + v_new * self.dt
@@ -225,7 +235,6 @@ class Simulation:
         self.steps += 1
         self._arrive()
         self._spawn()
-        return cKDTree(self.p) if self.air.size else None
 
     def _arrive(self) -> None:
         if self.air.size == 0:
@@ -273,9 +282,8 @@ class Simulation:
     def run(self) -> TrafficResult:
         """Simulate until the stop rule holds; return the tables."""
         self._spawn()
-        tree = None
         while not self._stop():
-            tree = self.step(tree)
+            self.step()
             if self.progress is not None:
                 self.progress(self.t, self.valid_finished, self.f.n)
         return self._result()

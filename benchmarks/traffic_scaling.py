@@ -1,0 +1,94 @@
+"""Traffic simulator scaling: wall time per step vs number of agents at fixed density.
+
+dt = 1 s, MVP, 5 km sensing, 500 m separation, the density of 1,000 agents in a 50 km square;
+the square grows with N. Demand: 4N vertiports spread uniformly (so the density is uniform from
+the first step), access 'none', N agents created at t = 0 and each finished one replaced at once.
+Trajectories are recorded (they are the stage's output). Each N runs in its own process so that
+its peak memory (ru_maxrss) is its own.
+
+    python benchmarks/traffic_scaling.py            # N = 50, 1000, 10000, 100000
+    python benchmarks/traffic_scaling.py --sizes 50 1000 --seconds 600
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import platform
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+
+def machine() -> str:
+    cpu = "unknown CPU"
+    try:
+        with open("/proc/cpuinfo") as fh:
+            cpu = next(line.split(":", 1)[1].strip() for line in fh if "model name" in line)
+    except (OSError, StopIteration):
+        pass
+    return f"{platform.node()}: {os.cpu_count()} cores, {cpu}, Python {platform.python_version()}"
+
+
+def one(n: int, seconds: float) -> dict:
+    from uamsim.scenario import scenario_from_dict
+    from uamsim.traffic.simulator import Simulation
+
+    side = 50_000.0 * math.sqrt(n / 1000.0)
+    rng = np.random.default_rng(n)
+    ports = [{"name": str(i), "x": float(x), "y": float(y)}
+             for i, (x, y) in enumerate(rng.uniform(0, side, (4 * n, 2)))]
+    sc = scenario_from_dict({
+        "name": f"scaling-{n}", "seed": 1, "airspace": {"width": side},
+        "demand": {"model": "vertiports", "vertiports": ports},
+        "traffic": {"dt": 1.0, "access": "none", "avoidance": "mvp",
+                    "level": {"n_agents": n, "ramp_time": 0.0},
+                    "stop": {"duration": seconds}}})
+    sim = Simulation(sc)
+    t0 = time.perf_counter()
+    result = sim.run()
+    wall = time.perf_counter() - t0
+    return {"n": n, "side_km": side / 1000, "sim_seconds": result.t_end, "steps": result.steps,
+            "wall": wall, "rows": len(result.trajectories), "los": len(result.los_events),
+            "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--sizes", type=int, nargs="+", default=[50, 1000, 10_000, 100_000])
+    ap.add_argument("--seconds", type=float, default=600.0)
+    ap.add_argument("--seconds-100k", type=float, default=300.0)
+    ap.add_argument("--single", type=int)
+    args = ap.parse_args()
+    if args.single:
+        print(json.dumps(one(args.single, args.seconds)))
+        return
+    print(machine())
+    print(f"{'N':>7} {'square':>8} {'sim s':>6} {'wall s':>7} {'x real':>8} {'steps/s':>8}"
+          f" {'ms/step':>8} {'peak MB':>8} {'LoS':>6}")
+    rows = []
+    for n in args.sizes:
+        secs = args.seconds_100k if n >= 100_000 else args.seconds
+        out = subprocess.run([sys.executable, __file__, "--single", str(n), "--seconds",
+                              str(secs)], capture_output=True, text=True, check=True)
+        r = json.loads(out.stdout.strip().splitlines()[-1])
+        rows.append(r)
+        print(f"{n:>7} {r['side_km']:>6.0f}km {r['sim_seconds']:>6.0f} {r['wall']:>7.2f}"
+              f" {r['sim_seconds'] / r['wall']:>8.1f} {r['steps'] / r['wall']:>8.1f}"
+              f" {1000 * r['wall'] / r['steps']:>8.2f} {r['peak_mb']:>8.0f} {r['los']:>6}",
+              flush=True)
+    big = [r for r in rows if r["n"] >= 1000]
+    if len(big) >= 2:
+        x = np.log([r["n"] for r in big])
+        y = np.log([r["wall"] / r["steps"] for r in big])
+        slope = np.polyfit(x, y, 1)[0]
+        print(f"fitted exponent of wall time per step vs N (N >= 1000): {slope:.2f}")
+
+
+if __name__ == "__main__":
+    main()
