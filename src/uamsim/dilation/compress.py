@@ -74,7 +74,7 @@ def compress(mission: np.ndarray, t: np.ndarray, x: np.ndarray, y: np.ndarray,
             first_far[1:] = far_run[1:] != far_run[:-1]
             start[idx[far][first_far]] = True
     leg_first = np.flatnonzero(start)
-    leg_last = np.append(leg_first[1:], k.size) - 1
+    leg_last = np.append(leg_first[1:], k.size)[: leg_first.size] - 1
     s0, s1 = k[leg_first], k[leg_last] + 1          # sample indices at the leg's ends
     t0, t1 = t[s0], t[s1]
     x0, y0, x1, y1 = x[s0], y[s0], x[s1], y[s1]

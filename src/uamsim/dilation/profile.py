@@ -154,7 +154,8 @@ class Segment(BaseModel):
         if self.vertical_speed is not None:
             if self.vs_start is not None or self.vs_end is not None:
                 raise ValueError("give either vertical_speed or vs_start/vs_end, not both")
-            self.vs_start = self.vs_end = self.vertical_speed
+            # one draw for the whole segment: vs_end takes this segment's vs_start
+            self.vs_start, self.vs_end = self.vertical_speed, CONTINUE
         if self.kind == "cruise":
             extra = [f for f in ("alt_end", "vertical_speed", "speed_start", "speed_end",
                                  "duration") if getattr(self, f) is not None]
@@ -303,8 +304,12 @@ def _merge(data: dict[str, Any], overrides: dict[str, Any],
                         seg[field] = {"mu": old, **new}
                     else:
                         seg[field] = new
-        else:
+        elif key in Profile.model_fields and key != "segment":
             out[key] = value
+        else:
+            known = [f for f in Profile.model_fields if f != "segment"] + list(SEGMENT_KINDS)
+            raise InputError(where, key, f"not a profile field or segment kind (known: "
+                             f"{', '.join(known)})")
     return out
 
 
