@@ -63,14 +63,42 @@ def traffic(scenario: ScenarioArg = None, out: OutOpt = None, seed: SeedOpt = No
     run_pipeline(sc, _run_dir(out, sc), stages=["traffic"], console=console)
 
 
+FromOpt = Annotated[str | None, typer.Option(
+    "--from", help="Re-run from this stage on an existing run directory (-o), e.g. evaluation.")]
+RunVehicleOpt = Annotated[str | None, typer.Option(
+    "--vehicle", help="Vehicle TOML file or packaged name (overrides the scenario's).")]
+
+
 @app.command()
 @guarded
-def run(scenario: ScenarioArg = None, out: OutOpt = None, seed: SeedOpt = None) -> None:
-    """Run the whole pipeline on a scenario (default: the packaged paper scenario)."""
-    from uamsim.pipeline import ALL_STAGES, run_pipeline
+def run(scenario: ScenarioArg = None, out: OutOpt = None, seed: SeedOpt = None,
+        from_stage: FromOpt = None, vehicle: RunVehicleOpt = None) -> None:
+    """Run the whole pipeline on a scenario (default: the packaged paper scenario).
 
-    sc = _scenario(scenario, seed)
-    run_pipeline(sc, _run_dir(out, sc), stages=list(ALL_STAGES), console=console)
+    With --from STAGE, the stages before STAGE are not run: their tables are read from the
+    existing run directory, whose scenario.toml is used unless a scenario is given.
+    """
+    from uamsim.pipeline import ALL_STAGES, run_pipeline, stages_from
+    from uamsim.scenario import load_scenario
+
+    stages = list(ALL_STAGES)
+    if from_stage is not None:
+        stages = stages_from(from_stage)
+        if out is None:
+            raise InputError("--from", None, "needs the existing run directory as -o RUN_DIR")
+        resolved = out / "scenario.toml"
+        if scenario is None and not resolved.is_file():
+            raise InputError(resolved, None, "file not found (not a run directory?)")
+        sc = load_scenario(scenario if scenario is not None else resolved)
+        if seed is not None:
+            sc.seed = seed
+    else:
+        sc = _scenario(scenario, seed)
+    if vehicle is not None:
+        from uamsim.resources import resolve
+
+        sc.vehicle.file = str(resolve("vehicles", vehicle, file="--vehicle").resolve())
+    run_pipeline(sc, _run_dir(out, sc), stages=stages, console=console)
 
 
 RunDirArg = Annotated[Path, typer.Argument(help="Run directory written by the traffic stage.")]
@@ -198,6 +226,35 @@ def sweep_figures_cmd(
 
     for path in sweep_figures(sweep_dir, metric or None, x, out):
         console.print(str(path))
+
+
+UnitsOpt = Annotated[str | None, typer.Option(
+    "--units", help="Report units: imperial (ft, mph, km; the paper's) or metric.")]
+
+
+@app.command()
+@guarded
+def report(run_dir: Annotated[Path, typer.Argument(help="Run directory (any stages).")],
+           units: UnitsOpt = None) -> None:
+    """Write RUN_DIR/report/: the paper's figures, index.html and the traffic replay."""
+    from pydantic import ValidationError
+
+    from uamsim.pipeline import run_pipeline
+    from uamsim.report.tables import load_run
+    from uamsim.scenario import load_scenario, validation_error
+
+    scenario_file = run_dir / "scenario.toml"
+    if not scenario_file.is_file():
+        raise InputError(scenario_file, None, "file not found (not a uamsim run directory)")
+    load_run(run_dir)  # unreadable or missing tables -> one line, before anything is written
+    sc = load_scenario(scenario_file)
+    if units is not None:
+        try:
+            sc.report.units = units
+        except ValidationError as exc:
+            raise validation_error("--units", exc) from None
+    summary = run_pipeline(sc, run_dir, stages=["report"], console=console)
+    console.print(summary["report"]["path"], markup=False, highlight=False, soft_wrap=True)
 
 
 def main() -> None:

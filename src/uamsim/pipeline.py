@@ -15,6 +15,7 @@ from types import ModuleType
 from typing import Any
 
 from rich.console import Console
+from rich.table import Table
 
 from uamsim.io import write_json
 from uamsim.scenario import Scenario
@@ -24,6 +25,7 @@ STAGE_MODULES: dict[str, str] = {
     "traffic": "uamsim.traffic.stage",
     "dilation": "uamsim.dilation.stage",
     "evaluation": "uamsim.performance.stage",
+    "report": "uamsim.report.stage",
 }
 ALL_STAGES: tuple[str, ...] = tuple(STAGE_MODULES)
 
@@ -53,5 +55,48 @@ def run_pipeline(sc: Scenario, run_dir: Path, stages: list[str],
         summaries[name] = mod.run(sc, run_dir, console)
         summaries["timings"][name] = time.perf_counter() - t0
         write_json(summaries, summary_path)  # after every stage: a later failure keeps it
-    console.print(f"run directory: {run_dir}")
+    console.print(run_summary(summaries, run_dir))
     return summaries
+
+
+def stages_from(first: str) -> list[str]:
+    """The pipeline's stages from ``first`` on (for ``uamsim run --from``)."""
+    if first not in STAGE_MODULES:
+        from uamsim.errors import InputError
+
+        raise InputError("--from", None, f"unknown stage {first!r} (stages: "
+                         f"{', '.join(ALL_STAGES)})")
+    return list(ALL_STAGES[ALL_STAGES.index(first):])
+
+
+def run_summary(summaries: dict[str, Any], run_dir: Path) -> Table:
+    """Closing table of a run: time per stage, energy and C-rate extremes, where things are."""
+    table = Table(title=f"Run summary: {summaries.get('scenario', '')}", show_header=False)
+    table.add_column("what")
+    table.add_column("value", justify="right")
+    timings = summaries.get("timings", {})
+    for name in ALL_STAGES:
+        if name in timings:
+            table.add_row(f"{name} stage", f"{timings[name]:.2f} s")
+    if timings:
+        table.add_row("total", f"{sum(timings.values()):.2f} s")
+    mission_file, seg_file = run_dir / "mission_results.parquet", run_dir / "segment_results.parquet"
+    if mission_file.is_file() and seg_file.is_file():
+        import pandas as pd
+
+        m = pd.read_parquet(mission_file)
+        seg = pd.read_parquet(seg_file)
+        ok = m[m["feasible"]]
+        if len(ok):
+            kwh = ok["energy_used"] / 3.6e6
+            table.add_row("energy, feasible missions", f"{kwh.min():.2f} - {kwh.max():.2f} kWh")
+            fseg = seg[seg["mission_id"].isin(ok["mission_id"])]
+            worst = fseg.loc[fseg["max_c_rate"].idxmax()]
+            table.add_row("max C-rate, feasible missions",
+                          f"{worst['max_c_rate']:.2f} C ({worst['segment']})")
+            table.add_row("min voltage, feasible missions", f"{fseg['min_voltage'].min():.1f} V")
+    report = run_dir / "report" / "index.html"
+    if report.is_file():
+        table.add_row("report", str(report))
+    table.add_row("run directory", str(run_dir))
+    return table

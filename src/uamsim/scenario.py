@@ -66,7 +66,26 @@ class Airspace(Section):
     width: Length = Field(50_000.0, gt=0)
     height: Length | None = Field(None, gt=0)
     structure: str = "free"
-    layers: list[Layer] = []
+    layers: list[Layer] = Field([], validate_default=True)
+
+    @field_validator("structure")
+    @classmethod
+    def _known_structure(cls, value: str) -> str:
+        from uamsim.traffic import registry
+
+        names = registry.names("structure")
+        if value not in names:
+            raise ValueError(f"unknown structure {value!r} (known: {', '.join(names)})")
+        return value
+
+    @field_validator("layers")
+    @classmethod
+    def _layers_cover(cls, value: list[Layer], info: ValidationInfo) -> list[Layer]:
+        if info.data.get("structure", "free") != "free":
+            from uamsim.traffic.airspace import check_layers
+
+            check_layers(value)  # ValueError: the ranges must cover [0, 2 pi) once
+        return value
 
     @model_validator(mode="after")
     def _square(self) -> Airspace:
@@ -156,6 +175,39 @@ class MVPOptions(Section):
     head_on_threshold: Length = Field(10.0, gt=0)
 
 
+class ORCAOptions(Section):
+    """Settings of ORCA reactive avoidance (uamsim.traffic.orca; van den Berg et al. 2011)."""
+
+    horizon: Duration = Field(250.0, gt=0)  # time horizon tau of the velocity obstacles
+    max_neighbours: int = Field(10, gt=0)  # nearest neighbours (within sensing) considered
+    radius_factor: float = Field(1.01, ge=1.0)  # combined radius = factor x min separation
+
+
+class StrategicOptions(Section):
+    """Strategic access (4D contracts) and its preflight planner (uamsim.traffic.planning)."""
+
+    planner: str = "decoupled"  # decoupled | sipp | local
+    max_ground_delay: Duration = Field(1800.0, ge=0)  # later departures are not tried: cancelled
+    max_time_factor: float = Field(2.0, ge=1.0)  # plan airborne time <= factor x ideal time
+    reactive: str | None = None  # reactive avoidance flown on top of the plan (e.g. "mvp")
+    cell_size: Length | None = Field(None, gt=0)  # SIPP grid cell; default v_max * dt
+    lookahead: Duration = Field(60.0, gt=0)  # local planner: velocity-obstacle horizon
+    max_expansions: int = Field(20_000, gt=0)  # SIPP: search nodes per departure time
+
+    @field_validator("planner", "reactive")
+    @classmethod
+    def _registered(cls, value: str | None, info: ValidationInfo) -> str | None:
+        from uamsim.traffic import registry
+
+        if value is None:
+            return value
+        kind = "planner" if info.field_name == "planner" else "avoidance"
+        names = registry.names(kind)
+        if value not in names:
+            raise ValueError(f"unknown {kind} {value!r} (known: {', '.join(names)})")
+        return value
+
+
 class Traffic(Section):
     dt: Duration = Field(10.0, gt=0)
     min_separation: Length = Field(500.0, gt=0)
@@ -167,6 +219,8 @@ class Traffic(Section):
     access: str = "free"
     avoidance: str = "mvp"
     mvp: MVPOptions = MVPOptions()
+    orca: ORCAOptions = ORCAOptions()
+    strategic: StrategicOptions = StrategicOptions()
     level: Level = Level()
     stop: Stop = Stop()
     record_trajectories: bool = True
@@ -312,7 +366,20 @@ def scenario_from_dict(data: dict[str, Any], *, source: Path | None = None) -> S
     except ValidationError as exc:
         raise validation_error(source or "<scenario>", exc) from None
     sc._source = str(source) if source is not None else None
+    if base is not None:
+        _absolute_paths(sc, base)
     return sc
+
+
+def _absolute_paths(sc: Scenario, base: Path) -> None:
+    """Make file paths relative to the scenario file absolute, so the resolved scenario written
+    into a run directory still finds them (packaged names are left as they are)."""
+    for section, name in (("vehicle", "file"), ("dilation", "profile"),
+                          ("demand", "vertiports_file")):
+        obj = getattr(sc, section)
+        value = getattr(obj, name)
+        if value and not Path(value).is_absolute() and (base / value).is_file():
+            setattr(obj, name, str((base / value).resolve()))
 
 
 def load_scenario(path: str | Path | None = None) -> Scenario:
