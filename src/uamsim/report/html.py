@@ -1,0 +1,330 @@
+"""The self-contained HTML report (RUN_DIR/report/index.html).
+
+One file that works offline from disk: inline CSS and JS, figures embedded as base64 SVG,
+the run's numbers as inline JSON. The mission explorer draws each mission's profiles
+(altitude, airspeed, throttle, voltage, C-rate) with canvas from downsampled timeseries.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+import re
+from importlib import resources
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from uamsim.report import stats
+from uamsim.report.display import DisplayUnits, segment_code, segment_label
+from uamsim.report.figures import WrittenFigure, energy_fit
+from uamsim.report.tables import RunTables
+
+#: timeseries points per mission embedded for the profile plots (statistics use all samples)
+PROFILE_POINTS = 240
+
+
+def asset(name: str) -> str:
+    """Text of a packaged asset (CSS, JS, HTML template)."""
+    return resources.files("uamsim.report").joinpath("assets", name).read_text(encoding="utf-8")
+
+
+def json_script(obj: Any) -> str:
+    """JSON safe to put inside a <script> element (no '</', no NaN)."""
+    return json.dumps(obj, separators=(",", ":"), allow_nan=False).replace("</", "<\\/")
+
+
+def clean(values: object, digits: int) -> list:
+    """Rounded floats as a JSON-ready list, NaN/inf as None."""
+    r = np.round(np.asarray(values, dtype=float), digits)
+    obj = r.astype(object)
+    obj[~np.isfinite(r)] = None
+    return obj.tolist()
+
+
+def esc(v: object) -> str:
+    return html.escape(str(v))
+
+
+def _fmt(v: object) -> str:
+    if isinstance(v, bool) or v is None:
+        return "n/a" if v is None else ("yes" if v else "no")
+    if isinstance(v, int):
+        return f"{v:,d}"
+    if isinstance(v, float):
+        if v != v:
+            return "n/a"
+        return f"{v:,.4g}" if abs(v) < 1e4 else f"{v:,.0f}"
+    return str(v)
+
+
+def kv_table(rows: list[tuple[str, object]], cls: str = "") -> str:
+    body = "".join(f"<tr><th>{esc(k)}</th><td class='num'>{esc(_fmt(v))}</td></tr>"
+                   for k, v in rows)
+    return f"<table class='{cls}'>{body}</table>"
+
+
+def _humanize(key: str) -> str:
+    return key.replace("_", " ")
+
+
+def summary_section(run: RunTables) -> str:
+    """Every section of summary.json (stage metrics, timings) as key/value tables."""
+    s = run.summary
+    if not s:
+        return "<p>No summary.json in this run directory.</p>"
+    parts, top = [], []
+    for key, value in s.items():
+        if isinstance(value, dict):
+            rows = [(_humanize(k), v) for k, v in value.items()
+                    if not isinstance(v, dict | list)]
+            if key == "timings":
+                rows = [(k, f"{v:.2f} s" if isinstance(v, int | float) else v) for k, v in rows]
+            if rows:
+                parts.append(f"<div><h3>{esc(_humanize(key).capitalize())}</h3>"
+                             f"{kv_table(rows, 'summary-' + esc(key))}</div>")
+        elif not isinstance(value, list):
+            top.append((_humanize(key), value))
+    head = kv_table(top) if top else ""
+    return head + "<div class='grid'>" + "".join(parts) + "</div>"
+
+
+def table2_section(run: RunTables, u: DisplayUnits) -> str:
+    """The paper's Table 2 and the energy / C-rate extremes."""
+    if run.mission_results is None:
+        return "<p>No evaluation results in this run (the evaluation stage has not run).</p>"
+    t2 = stats.table2(run.mission_results)
+    by_seg = ", ".join(f"{n} in {segment_label(k).lower()}" for k, n in t2["by_segment"].items())
+    rows = (f"<tr><td>UTM simulator alone</td><td class='num'>{t2['utm_feasible']}</td>"
+            f"<td class='num'>{t2['utm_infeasible']}</td></tr>"
+            f"<tr><td>With the vehicle model</td><td class='num'>{t2['vehicle_feasible']}</td>"
+            f"<td class='num'>{t2['vehicle_infeasible']}"
+            + (f" ({esc(by_seg)})" if by_seg else "") + "</td></tr>")
+    out = ["<table id='table2'><thead><tr><th>Simulation framework</th>"
+           "<th class='num'>Feasible missions</th><th class='num'>Infeasible missions</th>"
+           f"</tr></thead><tbody>{rows}</tbody></table>"]
+    if t2["by_segment_reason"]:
+        reasons = sorted(t2["by_reason"], key=lambda r: -t2["by_reason"][r])
+        head = "".join(f"<th class='num'>{esc(r)}</th>" for r in reasons)
+        body = "".join(
+            f"<tr><td>{esc(segment_label(k))}</td>"
+            + "".join(f"<td class='num'>{t2['by_segment_reason'][k].get(r, 0)}</td>"
+                      for r in reasons)
+            + f"<td class='num'>{t2['by_segment'][k]}</td></tr>"
+            for k in t2["by_segment"])
+        out.append("<h3>Infeasible missions by failing segment and reason</h3>"
+                   f"<table id='breakdown'><thead><tr><th>Failing segment</th>{head}"
+                   f"<th class='num'>total</th></tr></thead><tbody>{body}</tbody></table>")
+    out.append("<h3>Extremes</h3>" + kv_table(extremes(run, u)))
+    return "".join(out)
+
+
+def extremes(run: RunTables, u: DisplayUnits) -> list[tuple[str, object]]:
+    mr = run.mission_results
+    rows: list[tuple[str, object]] = []
+    feas = mr[mr["feasible"].astype(bool)]
+    if len(feas):
+        e = u.en(feas["energy_used"])
+        i_max, i_min = int(np.nanargmax(e)), int(np.nanargmin(e))
+        ids = feas["mission_id"].to_numpy()
+        rows += [("most energy, feasible mission (kWh)",
+                  f"{e[i_max]:.2f} (mission {ids[i_max]})"),
+                 ("least energy, feasible mission (kWh)",
+                  f"{e[i_min]:.2f} (mission {ids[i_min]})"),
+                 ("lowest end voltage, feasible (V)",
+                  f"{np.nanmin(feas['final_voltage']):.1f}")]
+        fit = energy_fit(run, u)
+        if fit is not None:
+            rows.append((f"energy per {u.distance} of range (fit, kWh/{u.distance})",
+                         f"{fit[0]:.4f}"))
+    sr = run.segment_results
+    if sr is not None and len(sr) and np.isfinite(sr["max_c_rate"]).any():
+        k = int(np.nanargmax(sr["max_c_rate"].to_numpy(float)))
+        r = sr.iloc[k]
+        rows.append(("highest C-rate (1/h)", f"{r['max_c_rate']:.2f} (mission {r['mission_id']}, "
+                     f"{segment_label(r['segment']).lower()})"))
+    return rows
+
+
+def figures_section(written: list[WrittenFigure]) -> str:
+    if not written:
+        return "<p>No figures: the run lacks the tables they need.</p>"
+    items = []
+    for w in written:
+        b64 = base64.b64encode(w.svg.read_bytes()).decode("ascii")
+        items.append(
+            f"<figure id='{esc(w.spec.name)}'><img alt='{esc(w.spec.title)}' "
+            f"src='data:image/svg+xml;base64,{b64}'><figcaption>{esc(w.spec.title)} "
+            f"(files: {esc(w.png.name)}, {esc(w.svg.name)})</figcaption></figure>")
+    return "<div class='grid'>" + "".join(items) + "</div>"
+
+
+def mission_table(run: RunTables, u: DisplayUnits) -> dict[str, Any]:
+    """Columns and rows of the sortable per-mission table."""
+    cols = [{"label": "mission", "kind": "num"},
+            {"label": f"range ({u.distance})", "kind": "num", "digits": 2},
+            {"label": "energy (kWh)", "kind": "num", "digits": 2},
+            {"label": "feasible", "kind": "bool"},
+            {"label": "failing segment", "kind": "str"},
+            {"label": "reason", "kind": "str"},
+            {"label": "end voltage (V)", "kind": "num", "digits": 1},
+            {"label": "end SoC (%)", "kind": "num", "digits": 1}]
+    mr = run.mission_results
+    if mr is not None:
+        mr = mr.sort_values("mission_id")
+        seg = [segment_label(s) if s else "" for s in mr["first_failed_segment"].fillna("")]
+        data = [mr["mission_id"].astype(int).tolist(), clean(u.dist(mr["range"]), 3),
+                clean(u.en(mr["energy_used"]), 3), mr["feasible"].astype(bool).tolist(), seg,
+                mr["reason"].fillna("").tolist(), clean(mr["final_voltage"], 2),
+                clean(100 * mr["final_soc"].to_numpy(float), 2)]
+    elif run.segments is not None:
+        g = run.segments.groupby("mission_id")["distance"].sum().sort_index()
+        n = len(g)
+        data = [g.index.astype(int).tolist(), clean(u.dist(g.to_numpy()), 3), [None] * n,
+                [None] * n, [""] * n, ["not evaluated"] * n, [None] * n, [None] * n]
+    else:
+        return {"columns": cols, "rows": []}
+    return {"columns": cols, "rows": [list(r) for r in zip(*data, strict=True)]}
+
+
+def profile_data(run: RunTables, u: DisplayUnits, points: int = PROFILE_POINTS) -> dict[str, Any]:
+    """Per mission: downsampled profile series in display units and the segment spans."""
+    if run.timeseries is not None:
+        ts = run.timeseries.sort_values(["mission_id", "seq", "t"], kind="stable")
+        evaluated = True
+    elif run.segments is not None:
+        ts = stats.planned_profile(run.segments)
+        evaluated = False
+    else:
+        return {}
+    mid = ts["mission_id"].to_numpy()
+    ts = ts[stats.downsample_mask(mid, ts["seq"].to_numpy(), points)]
+    mid = ts["mission_id"].to_numpy()
+    if run.segments is not None:
+        t0s = run.segments.groupby("mission_id")["t_start"].min()
+    else:
+        t0s = ts.groupby("mission_id")["t"].min()
+    t_rel = ts["t"].to_numpy(float) - t0s.reindex(mid).to_numpy(float)
+    cols = {"t": clean(t_rel, 1), "alt": clean(u.alt(ts["altitude"]), 1),
+            "v": clean(u.spd(ts["airspeed"]), 2)}
+    if evaluated:
+        cols |= {"lt": clean(ts["lift_throttle"], 3), "ft": clean(ts["forward_throttle"], 3),
+                 "volt": clean(ts["voltage"], 2), "c": clean(ts["c_rate"], 3)}
+    cut = np.flatnonzero(mid[1:] != mid[:-1]) + 1
+    bounds = np.concatenate([[0], cut, [len(mid)]])
+    spans = _spans(run, t0s)
+    status = _status(run)
+    out: dict[str, Any] = {}
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        m = int(mid[a])
+        prof = {k: v[a:b] for k, v in cols.items()}
+        prof["spans"] = spans.get(m, [])
+        prof["title"] = f"Mission {m}: {status.get(m, 'planned profile (not evaluated)')}"
+        out[str(m)] = prof
+    return out
+
+
+def _spans(run: RunTables, t0s: pd.Series) -> dict[int, list]:
+    if run.segments is not None:
+        s = run.segments.sort_values(["mission_id", "seq"])
+    elif run.timeseries is not None:
+        s = run.timeseries.groupby(["mission_id", "seq"], as_index=False).agg(
+            segment=("segment", "first"), t_start=("t", "min"), t_end=("t", "max"))
+    else:
+        return {}
+    failed = set()
+    if run.segment_results is not None:
+        sr = run.segment_results[~run.segment_results["feasible"].astype(bool)]
+        failed = set(zip(sr["mission_id"].astype(int), sr["seq"].astype(int), strict=True))
+    t0 = t0s.reindex(s["mission_id"]).to_numpy(float)
+    a = clean(s["t_start"].to_numpy(float) - t0, 1)
+    b = clean(s["t_end"].to_numpy(float) - t0, 1)
+    out: dict[int, list] = {}
+    for m, q, kind, x, y in zip(s["mission_id"].astype(int), s["seq"].astype(int), s["segment"],
+                                a, b, strict=True):
+        out.setdefault(m, []).append([x, y, segment_code(kind), (m, q) in failed])
+    return out
+
+
+def _status(run: RunTables) -> dict[int, str]:
+    mr = run.mission_results
+    if mr is None:
+        return {}
+    out = {}
+    for m, ok, seg, reason in zip(mr["mission_id"].astype(int), mr["feasible"].astype(bool),
+                                  mr["first_failed_segment"].fillna(""),
+                                  mr["reason"].fillna(""), strict=True):
+        out[m] = "feasible" if ok else f"infeasible in {segment_label(seg).lower()} ({reason})"
+    return out
+
+
+def _plots(u: DisplayUnits) -> list[dict[str, Any]]:
+    return [
+        {"id": "plot-altitude", "label": f"altitude ({u.altitude})",
+         "series": [{"key": "alt", "label": "altitude", "color": "#1f77b4"}]},
+        {"id": "plot-airspeed", "label": f"airspeed ({u.speed})",
+         "series": [{"key": "v", "label": "airspeed", "color": "#1f77b4"}]},
+        {"id": "plot-throttle", "label": "throttle",
+         "series": [{"key": "lt", "label": "lift motors", "color": "#2ca02c"},
+                    {"key": "ft", "label": "forward motor", "color": "#ff7f0e"}]},
+        {"id": "plot-voltage", "label": "battery voltage (V)",
+         "series": [{"key": "volt", "label": "voltage", "color": "#9467bd"}]},
+        {"id": "plot-c-rate", "label": "C-rate (1/h)",
+         "series": [{"key": "c", "label": "C-rate", "color": "#d62728"}]},
+    ]
+
+
+def render_index(run: RunTables, u: DisplayUnits, written: list[WrittenFigure],
+                 title: str, replay: bool, profile_points: int = PROFILE_POINTS) -> str:
+    """The whole index.html as a string."""
+    missing = run.missing_stages
+    notice = ""
+    if missing:
+        notice = ("<p class='notice' id='missing'>This run lacks the tables of the "
+                  f"{esc(', '.join(missing))} stage(s); their figures and tables are left out. "
+                  f"Tables present: {esc(', '.join(run.present))}.</p>")
+    profiles = profile_data(run, u, profile_points)
+    missions = mission_table(run, u)
+    initial = None
+    if run.mission_results is not None and len(run.mission_results):
+        ok, bad = stats.representative_missions(run.mission_results)
+        initial = bad if bad is not None else ok
+    elif profiles:
+        initial = int(next(iter(profiles)))
+    sections = [
+        ("summary", "Summary", notice + summary_section(run)),
+        ("feasibility", "Feasibility (the paper's Table 2)", table2_section(run, u)),
+        ("figures", "Figures", figures_section(written)),
+    ]
+    if missions["rows"]:
+        canvases = "".join(f"<canvas id='{p['id']}'></canvas>" for p in _plots(u))
+        sections.append(("missions", "Missions", (
+            "<p>Click a column header to sort, a row to show that mission's profiles "
+            "(red: segments the vehicle cannot fly).</p><div class='explorer'>"
+            "<div id='missions-wrap'><table id='missions'><thead></thead><tbody></tbody>"
+            "</table></div><div style='flex:1;min-width:400px'><div id='profile-title'></div>"
+            f"<div class='profiles'>{canvases}</div></div></div>")))
+    if replay:
+        sections.append(("replay", "Traffic replay",
+                         "<p><a href='replay.html'>Open the traffic replay</a> (replay.html in "
+                         "this folder).</p>"))
+    sections.append(("scenario", "Scenario (as resolved)",
+                     f"<pre id='scenario-toml'>{esc(run.scenario_text or '(no scenario.toml)')}"
+                     "</pre>"))
+    body = "".join(f"<section id='sec-{k}'><h2>{esc(h)}</h2>{c}</section>" for k, h, c in sections)
+    nav = "".join(f"<a href='#sec-{k}'>{esc(h.split(' (')[0])}</a>" for k, h, _ in sections)
+    units = u.as_dict()
+    subtitle = (f"Run directory {esc(run.run_dir.resolve())} · units: altitude {units['altitude']}"
+                f", speed {units['speed']}, distance {units['distance']}, energy kWh")
+    data = {"missions": missions, "profiles": profiles, "plots": _plots(u), "initial": initial,
+            "units": units, "missing_stages": missing}
+    return fill(asset("index.html"), {
+        "CSS": asset("report.css"), "JS": asset("index.js"), "NAV": nav, "BODY": body,
+        "SUBTITLE": subtitle, "DATA": json_script(data), "TITLE": esc(title)})
+
+
+def fill(template: str, values: dict[str, str]) -> str:
+    """Replace each ``{{KEY}}`` of ``template`` in one pass (inserted text is not rescanned)."""
+    return re.sub(r"\{\{([A-Z_]+)\}\}", lambda m: values[m.group(1)], template)
