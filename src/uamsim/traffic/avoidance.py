@@ -63,23 +63,37 @@ def _mvp_components(dpx: np.ndarray, dpy: np.ndarray, dvx: np.ndarray, dvy: np.n
     Rp = 1.1 * R
     fx = np.zeros_like(dpx)
     fy = np.zeros_like(dpx)
-    dv2 = dvx * dvx + dvy * dvy
-    with np.errstate(invalid="ignore", divide="ignore"):
-        tcpa = np.where(dv2 > 0.0, -(dpx * dvx + dpy * dvy) / dv2, 0.0)
-    cx = dpx + dvx * tcpa
-    cy = dpy + dvy * tcpa
-    h2 = cx * cx + cy * cy
-    d2 = dpx * dpx + dpy * dpy
-    active = (h2 < R * R) & (d2 <= params.sensing_radius ** 2) & (d2 > 0.0)
-    if params.ignore_past_cpa:
-        active &= tcpa > 0.0
-    if params.lookahead is not None:
-        active &= tcpa <= params.lookahead
+    # miss distance without forming the CPA vector for every pair (most pairs are far from
+    # conflict): |dp + dv t_cpa|^2 = |dp|^2 - (dp.dv)^2 / |dv|^2
+    dv2 = dvx * dvx
+    dv2 += dvy * dvy
+    dpdv = dpx * dvx
+    dpdv += dpy * dvy
+    d2 = dpx * dpx
+    d2 += dpy * dpy
+    moving = dv2 > 0.0
+    h2 = np.divide(dpdv * dpdv, dv2, out=np.zeros_like(dv2), where=moving)
+    np.subtract(d2, h2, out=h2)
+    active = h2 < R * R
+    active &= d2 <= params.sensing_radius ** 2
+    active &= d2 > 0.0
     idx = np.flatnonzero(active)
     if idx.size == 0:
         return fx, fy
-    dpx, dpy, cx, cy, tcpa = dpx[idx], dpy[idx], cx[idx], cy[idx], tcpa[idx]
-    h, dist = np.sqrt(h2[idx]), np.sqrt(d2[idx])
+    dpx, dpy, dvx, dvy = dpx[idx], dpy[idx], dvx[idx], dvy[idx]
+    tcpa = np.where(moving[idx], -dpdv[idx] / np.where(moving[idx], dv2[idx], 1.0), 0.0)
+    keep = np.ones(idx.size, dtype=bool)
+    if params.ignore_past_cpa:
+        keep &= tcpa > 0.0
+    if params.lookahead is not None:
+        keep &= tcpa <= params.lookahead
+    if not keep.all():
+        idx, dpx, dpy, dvx, dvy, tcpa = (a[keep] for a in (idx, dpx, dpy, dvx, dvy, tcpa))
+        if idx.size == 0:
+            return fx, fy
+    cx = dpx + dvx * tcpa
+    cy = dpy + dvy * tcpa
+    h, dist = np.hypot(cx, cy), np.sqrt(d2[idx])
     thr = params.head_on_threshold
     head_on = h <= thr
     if head_on.any():
