@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy import stats
 
 from uamsim.dilation import dilate, load_profile
@@ -364,3 +366,55 @@ def test_single_sample_trajectory_is_flagged(profile):
     c = s[s["segment"] == "cruise"]
     assert len(c) == 1 and c["flag"].iloc[0] == "empty_trajectory"
     assert c["t_end"].iloc[0] == c["t_start"].iloc[0]
+
+
+# ------------------------------------------------------------------ property test
+_run = st.tuples(st.floats(5.0, 45.0), st.floats(-np.pi, np.pi), st.integers(1, 6))
+
+
+@settings(max_examples=20, deadline=None)
+@given(runs=st.lists(st.lists(_run, min_size=1, max_size=5), min_size=1, max_size=4),
+       seed=st.integers(0, 2**31))
+def test_invariants_on_random_trajectories(runs, seed):
+    profile = load_profile("uber_elevate")
+    trajs, expected = [], {}
+    for fid, legs in enumerate(runs):
+        vels, n_legs, last = [], 0, None
+        for speed, heading, steps in legs:
+            v = (speed * np.cos(heading), speed * np.sin(heading))
+            if last is None or np.hypot(v[0] - last[0], v[1] - last[1]) > 0.01:
+                n_legs += 1
+            elif last is not None:
+                v = last  # too close to the previous run: the same velocity, one leg
+            vels += [v] * steps
+            last = v
+        trajs.append(polyline(fid, 1000.0 * fid, (100.0 * fid, -50.0), vels))
+        expected[fid] = n_legs
+    traj = pd.concat(trajs, ignore_index=True)
+    res = dilate(traj, flights_table(list(expected)), profile, V_STALL, seed=seed)
+    s = res.segments
+    assert (s["flag"] == "").all()
+    for fid, n_legs in expected.items():
+        m = mission(s, fid)
+        assert (m["segment"] == "cruise").sum() == n_legs
+        assert list(m["seq"]) == list(range(len(m)))
+        for a, b in (("t_start", "t_end"), ("alt_start", "alt_end"), ("x_start", "x_end"),
+                     ("y_start", "y_end")):
+            np.testing.assert_allclose(m[a].to_numpy()[1:], m[b].to_numpy()[:-1], atol=1e-6)
+        both_cruise = (m["segment"].to_numpy()[1:] == "cruise") & (
+            m["segment"].to_numpy()[:-1] == "cruise")
+        dv = m["speed_start"].to_numpy()[1:] - m["speed_end"].to_numpy()[:-1]
+        assert np.all(np.abs(dv[~both_cruise]) < 1e-9)
+        dur = (m["t_end"] - m["t_start"]).to_numpy()
+        assert np.all(dur >= 0)
+        np.testing.assert_allclose(m["distance"], (m["speed_start"] + m["speed_end"]) / 2 * dur,
+                                   rtol=1e-9, atol=1e-6)
+        np.testing.assert_allclose(m["alt_end"] - m["alt_start"],
+                                   (m["vs_start"] + m["vs_end"]) / 2 * dur, atol=1e-6)
+        # cruise leg ends are trajectory samples
+        t = trajs[fid]
+        c = m[m["segment"] == "cruise"]
+        idx = np.searchsorted(t["t"].to_numpy(), c["t_end"].to_numpy())
+        np.testing.assert_allclose(c["x_end"], t["x"].to_numpy()[idx], atol=1e-6)
+        np.testing.assert_allclose(c["y_end"], t["y"].to_numpy()[idx], atol=1e-6)
+        assert m["alt_end"].iloc[-1] == 0.0 and m["speed_end"].iloc[-1] == 0.0

@@ -169,3 +169,16 @@ def test_run_dir_without_traffic_tables(tmp_path):
     assert res.exit_code == 2 and "trajectories.parquet" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
     assert not (run / "segments.parquet").exists()
+
+
+def test_scenario_naming_a_bad_profile_writes_nothing(tmp_path):
+    (tmp_path / "prof.toml").write_text(PROFILE.replace('alt_end = "50 ft"',
+                                                        'alt_end = "-50 ft"', 1))
+    scen = tmp_path / "scen.toml"
+    scen.write_text('name = "t"\n[dilation]\nprofile = "prof.toml"\n')  # relative to scen.toml
+    out = tmp_path / "out"
+    res = invoke("run", str(scen), "-o", str(out))
+    assert res.exit_code == 2, res.output
+    line = res.stderr.strip()
+    assert "prof.toml" in line and "segment[0].alt_end" in line and "at or above" in line
+    assert not out.exists()
