@@ -55,10 +55,9 @@ def paper_mission(mission_id: int, cruise_legs: list[tuple[float, float]], *,
     last = cruise_legs[-1][0] if cruise_legs else v_cruise
     add("decel_descent", (h1500 - h300) / descent_rate, h1500, h300, last, v_term,
         -descent_rate, -descent_rate)
-    # arrival procedure: vertical speed 0 -> descent rate, holding its altitude change
-    add("arrival_terminal", hold, h300, h300 - 0.5 * descent_rate * hold, v_term, v_term,
-        0.0, -descent_rate)
-    h_a = h300 - 0.5 * descent_rate * hold
+    # arrival procedure: level at 300 ft at 1.2 v_stall
+    add("arrival_terminal", hold, h300, h300, v_term, v_term, 0.0, 0.0)
+    h_a = h300
     w_t0, w_t1 = descent_rate, 300 * FPM
     dur_t = (h_a - h50) / (0.5 * (w_t0 + w_t1))
     add("transition_descent", dur_t, h_a, h50, v_term, 0.0, -w_t0, -w_t1)

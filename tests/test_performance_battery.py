@@ -1,0 +1,112 @@
+"""Battery invariants, energy balance, a paper-style mission's energy, mission independence."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from uamsim.performance import evaluate
+from uamsim.performance.synthetic import MPH, paper_mission, synthetic_missions
+from uamsim.vehicles import load_vehicle
+
+
+def voc_by_hand(soc: np.ndarray, vmax: float) -> np.ndarray:
+    x = soc
+    return vmax * (-1.031 * np.exp(-35 * x) + 3.685 + 0.2156 * x - 0.1178 * x**2
+                   + 0.3201 * x**3) / 4.1
+
+
+@pytest.fixture(scope="module")
+def cora():
+    return load_vehicle("lift_cruise_cora")
+
+
+@pytest.fixture(scope="module")
+def flown(cora):
+    seg = synthetic_missions(6, seed=3)
+    return seg, evaluate(seg, cora)
+
+
+def test_energy_integral_equals_energy_drop(flown, cora):
+    _, res = flown
+    for _, ts in res.timeseries.groupby("mission_id"):
+        t = ts["t"].to_numpy()
+        drop = ts["energy"].iloc[0] - ts["energy"].iloc[-1]
+        # stored energy falls at V_oc I = terminal power + I^2 R
+        p_int = voc_by_hand(ts["soc"].to_numpy(), cora.battery.max_voltage) * ts["current"]
+        assert np.trapezoid(p_int, t) == pytest.approx(drop, rel=0.005)
+        # terminal power alone is less, by the resistive loss (a few per mille here)
+        p_term = np.trapezoid(ts["power"], t)
+        assert p_term < drop
+        assert p_term == pytest.approx(drop, rel=0.03)
+
+
+def test_soc_bounds_monotone_and_loaded_voltage(flown, cora):
+    _, res = flown
+    ts = res.timeseries
+    assert ((ts["soc"] >= 0) & (ts["soc"] <= 1)).all()
+    for _, m in ts.groupby("mission_id"):
+        assert (np.diff(m["soc"].to_numpy()) <= 1e-12).all()
+        assert (np.diff(m["t"].to_numpy()) >= 0).all()
+    voc = voc_by_hand(ts["soc"].to_numpy(), cora.battery.max_voltage)
+    on = ts["current"] > 0
+    assert (ts.loc[on, "voltage"] < voc[on]).all()
+    # C-rate is current over the nominal capacity in Ah
+    cap = cora.battery.max_energy / 3600 / cora.battery.nominal_voltage
+    assert np.allclose(ts["c_rate"], ts["current"] / cap)
+    # P = V I at the terminals
+    assert np.allclose(ts["power"], ts["voltage"] * ts["current"], rtol=1e-9)
+
+
+def test_battery_carries_across_segments(flown):
+    _, res = flown
+    ts = res.timeseries
+    for _, m in ts.groupby("mission_id"):
+        e = m["energy"].to_numpy()
+        same_t = np.diff(m["t"].to_numpy()) == 0
+        assert np.allclose(np.diff(e)[same_t], 0.0)
+    sr = res.segment_results
+    mr = res.mission_results.set_index("mission_id")
+    used = sr.groupby("mission_id")["energy_used"].sum()
+    assert np.allclose(used, mr.loc[used.index, "energy_used"], rtol=1e-9)
+
+
+def test_paper_style_30km_mission_energy(cora):
+    # the paper's Table 4 profile, cruise 100 mph: about 30 km in total (the climb, descent
+    # and terminal segments alone cover about 19 km)
+    seg = paper_mission(0, [(100 * MPH, 250.0)], v_term=1.2 * 84.28 * MPH)
+    res = evaluate(seg, cora)
+    mr = res.mission_results.iloc[0]
+    assert 27e3 <= mr["range"] <= 33e3
+    kwh = mr["energy_used"] / 3.6e6
+    assert 15 <= kwh <= 35
+    assert mr["final_voltage"] < cora.battery.max_voltage
+    assert math.isfinite(mr["final_soc"])
+
+
+def test_results_independent_of_other_missions(cora):
+    seg = synthetic_missions(40, seed=11)
+    alone = evaluate(seg[seg["mission_id"] == 7], cora)
+    together = evaluate(seg, cora)
+    from uamsim.scenario import EvaluationConfig
+
+    chunked = evaluate(seg, cora, EvaluationConfig(chunk_missions=3))
+    for res in (together, chunked):
+        ts = res.timeseries[res.timeseries["mission_id"] == 7].reset_index(drop=True)
+        num = ts.select_dtypes("number").columns
+        assert np.allclose(ts[num], alone.timeseries[num], rtol=1e-9, atol=1e-6)
+        a = res.segment_results[res.segment_results["mission_id"] == 7]
+        assert list(a["reason"]) == list(alone.segment_results["reason"])
+        m = res.mission_results.set_index("mission_id").loc[7]
+        assert m["energy_used"] == pytest.approx(alone.mission_results["energy_used"].iloc[0],
+                                                 rel=1e-9)
+
+
+def test_order_of_rows_does_not_matter(cora):
+    seg = synthetic_missions(5, seed=2)
+    a = evaluate(seg, cora).mission_results
+    b = evaluate(seg.sample(frac=1.0, random_state=0), cora).mission_results
+    pd.testing.assert_frame_equal(a, b)

@@ -1,0 +1,69 @@
+"""The evaluation stage through the CLI: tables out, Table 2 printed, bad vehicles rejected."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pyarrow.parquet as pq
+from typer.testing import CliRunner
+
+from uamsim.cli import app
+from uamsim.io import write_table
+from uamsim.performance.synthetic import synthetic_missions
+from uamsim.resources import data_dir
+from uamsim.scenario import scenario_from_dict
+from uamsim.schemas import MISSION_RESULTS, SEGMENT_RESULTS, SEGMENTS, TIMESERIES, conform
+
+OUTPUTS = ("timeseries.parquet", "segment_results.parquet", "mission_results.parquet")
+
+
+def make_run(tmp_path: Path) -> Path:
+    run = tmp_path / "run"
+    run.mkdir()
+    scenario_from_dict({"name": "t"}).write(run / "scenario.toml")
+    write_table(conform(synthetic_missions(4, seed=1), SEGMENTS), run / "segments.parquet")
+    return run
+
+
+def test_evaluate_writes_tables_and_table2(tmp_path):
+    run = make_run(tmp_path)
+    res = CliRunner().invoke(app, ["evaluate", str(run)])
+    assert res.exit_code == 0, res.output
+    assert "paper Table 2" in res.output and "UTM simulator alone" in res.output
+    for name, schema in zip(OUTPUTS, (TIMESERIES, SEGMENT_RESULTS, MISSION_RESULTS),
+                            strict=True):
+        table = pq.read_table(run / name)
+        assert table.schema.names[: len(schema.names)] == schema.names
+    assert pq.read_table(run / "mission_results.parquet").num_rows == 4
+
+
+def test_evaluate_with_other_vehicle(tmp_path):
+    run = make_run(tmp_path)
+    res = CliRunner().invoke(app, ["evaluate", str(run), "--vehicle", "multicopter_suave"])
+    assert res.exit_code == 0, res.output
+    assert "multicopter_suave" in res.output
+
+
+def test_bad_vehicle_file_one_line_exit_2_nothing_written(tmp_path):
+    run = make_run(tmp_path)
+    before = sorted(p.name for p in run.iterdir())
+    bad = tmp_path / "my_vehicle.toml"
+    text = (data_dir("vehicles") / "lift_cruise_cora.toml").read_text(encoding="utf-8")
+    bad.write_text(text.replace("count = 12", "count = 0"), encoding="utf-8")
+    res = CliRunner().invoke(app, ["evaluate", str(run), "--vehicle", str(bad)])
+    assert res.exit_code == 2
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert len(lines) == 1
+    assert "my_vehicle.toml" in lines[0] and "rotors[0].count" in lines[0]
+    assert sorted(p.name for p in run.iterdir()) == before
+    res = CliRunner().invoke(app, ["evaluate", str(run), "--vehicle", "no_such_vehicle"])
+    assert res.exit_code == 2 and "--vehicle" in res.output
+    assert sorted(p.name for p in run.iterdir()) == before
+
+
+def test_missing_segments_table(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    scenario_from_dict({"name": "t"}).write(run / "scenario.toml")
+    res = CliRunner().invoke(app, ["evaluate", str(run)])
+    assert res.exit_code == 2 and "segments.parquet" in res.output

@@ -1,0 +1,75 @@
+"""Vehicle files: packaged vehicles load, user files by path, bad files get a clear error."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from uamsim.errors import InputError
+from uamsim.resources import data_dir, packaged_names
+from uamsim.vehicles import load_vehicle
+
+CORA = (data_dir("vehicles") / "lift_cruise_cora.toml").read_text(encoding="utf-8")
+
+
+def test_packaged_vehicles_load():
+    assert {"lift_cruise_cora", "multicopter_suave"} <= set(packaged_names("vehicles"))
+    cora = load_vehicle("lift_cruise_cora")
+    assert cora.mass.takeoff == pytest.approx(2450 * 0.45359237)
+    assert cora.lift_group.count == 12 and cora.forward_group.count == 1
+    assert cora.battery.max_energy == pytest.approx(90 * 3.6e6)
+    assert cora.lift_group.radius == pytest.approx(2.8 * 0.3048)
+    # total lift disc area about 27.5 m^2 (reference file)
+    assert 12 * math.pi * cora.lift_group.radius**2 == pytest.approx(27.5, abs=0.1)
+    multi = load_vehicle("multicopter_suave")
+    assert multi.wing is None and multi.forward_group is None
+
+
+def test_stall_speed_at_altitudes():
+    cora = load_vehicle("lift_cruise_cora")
+    v0, v1000 = cora.stall_speed(0.0), cora.stall_speed(304.8)
+    assert v1000 / (1609.344 / 3600) == pytest.approx(84.28, abs=0.02)
+    # density falls with altitude: stall speed rises as 1/sqrt(rho)
+    assert v1000 > v0
+    assert (v1000 / v0) ** 2 == pytest.approx(1.225 / 1.18955, rel=1e-3)
+
+
+def test_user_file_by_path_and_base(tmp_path):
+    p = tmp_path / "mine.toml"
+    p.write_text(CORA.replace('name = "lift_cruise_cora"', 'name = "mine"'), encoding="utf-8")
+    assert load_vehicle(p).name == "mine"
+    assert load_vehicle("mine.toml", base=tmp_path).name == "mine"
+
+
+@pytest.mark.parametrize(("edit", "field", "words"), [
+    (('takeoff = "2450 lb"', 'takeoff = "2450 lbs of fun"'), "mass.takeoff", "unknown mass unit"),
+    (("cl_max = 1.2", "cl_max = -1.2"), "wing.cl_max", "greater than 0"),
+    (("oswald = 0.74", "oswald = 0.74\nswept = true"), "wing.swept", "unknown field"),
+    (('role = "lift"', 'role = "hover"'), "rotors[0].role", "'lift' or 'forward'"),
+    (('[battery]\nmodel = "datta"', '[battery]\nmodel = "magic"'), "battery.model", "datta"),
+])
+def test_bad_file_names_file_field_problem(tmp_path, edit, field, words):
+    old, new = edit
+    assert old in CORA
+    p = tmp_path / "bad.toml"
+    p.write_text(CORA.replace(old, new, 1), encoding="utf-8")
+    with pytest.raises(InputError) as err:
+        load_vehicle(p)
+    assert err.value.file == str(p)
+    assert err.value.field == field
+    assert words in err.value.problem
+
+
+def test_structural_errors(tmp_path):
+    p = tmp_path / "two_lift.toml"
+    p.write_text(CORA.replace('role = "forward"', 'role = "lift"'), encoding="utf-8")
+    with pytest.raises(InputError, match="exactly one rotor group with role 'lift'"):
+        load_vehicle(p)
+    q = tmp_path / "broken.toml"
+    q.write_text("name = [", encoding="utf-8")
+    with pytest.raises(InputError, match="not valid TOML"):
+        load_vehicle(q)
+    with pytest.raises(InputError, match="no packaged vehicle"):
+        load_vehicle(Path(tmp_path / "missing.toml"))
