@@ -418,3 +418,23 @@ def test_invariants_on_random_trajectories(runs, seed):
         np.testing.assert_allclose(c["x_end"], t["x"].to_numpy()[idx], atol=1e-6)
         np.testing.assert_allclose(c["y_end"], t["y"].to_numpy()[idx], atol=1e-6)
         assert m["alt_end"].iloc[-1] == 0.0 and m["speed_end"].iloc[-1] == 0.0
+
+
+def test_no_finished_flight_gives_empty_tables(profile):
+    res = dilate(straight(1), flights_table([1], status=["cancelled"]), profile, V_STALL, seed=0)
+    assert len(res.segments) == 0 and len(res.waypoints3d) == 0
+    assert conform(res.segments, SEGMENTS).schema.names == SEGMENTS.names
+
+
+def test_stall_speed_altitude_override():
+    class Winged:
+        asked: list[float] = []
+
+        def stall_speed(self, altitude_m: float) -> float:
+            self.asked.append(altitude_m)
+            return 30.0
+
+    prof = load_profile("uber_elevate", {"stall_speed_altitude": "1000 ft"})
+    w = Winged()
+    dilate(straight(), flights_table([1]), prof, w, seed=0)
+    assert w.asked == [pytest.approx(1000 * FT)]
