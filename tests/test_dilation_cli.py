@@ -182,3 +182,19 @@ def test_scenario_naming_a_bad_profile_writes_nothing(tmp_path):
     line = res.stderr.strip()
     assert "prof.toml" in line and "segment[0].alt_end" in line and "at or above" in line
     assert not out.exists()
+
+
+def test_missing_vehicle_loader_is_reported_not_faked(monkeypatch):
+    import sys
+
+    from uamsim.dilation import stage
+    from uamsim.errors import InputError
+
+    sc = scenario_from_dict({"name": "t"})
+    monkeypatch.setitem(sys.modules, "uamsim.vehicles", None)  # import fails
+    with pytest.raises(InputError, match="vehicle loader"):
+        stage.check(sc)
+    # a profile without v_stall needs no vehicle at all
+    sc.dilation.overrides = {"transition_climb": {"speed_end": "100 mph"},
+                             "decel_descent": {"speed_end": "100 mph"}}
+    stage.check(sc)
