@@ -14,6 +14,7 @@ speed and heading change as abruptly as the UTM trajectory does. Vectorized over
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -22,7 +23,14 @@ import pandas as pd
 from uamsim.dilation.compress import DEFAULT_TOLERANCE, Legs, compress
 from uamsim.dilation.draws import uniforms
 from uamsim.dilation.kinematics import EMPTY_TRAJECTORY, segment_kinematics
-from uamsim.dilation.profile import DIRECTION, FIELDS, Profile, ResolvedProfile, resolve_profile
+from uamsim.dilation.profile import (
+    DIRECTION,
+    FIELDS,
+    Profile,
+    ResolvedProfile,
+    load_profile,
+    resolve_profile,
+)
 from uamsim.errors import InputError
 from uamsim.schemas import SEGMENTS, WAYPOINTS3D
 
@@ -90,17 +98,20 @@ def _join(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
-def dilate(trajectories: pd.DataFrame, flights: pd.DataFrame, profile: Profile,
+def dilate(trajectories: pd.DataFrame, flights: pd.DataFrame, profile: Profile | str | Path,
            vehicle_or_stall_speed: Any, seed: int, *, tolerance: float = DEFAULT_TOLERANCE,
            randomize: bool = True) -> DilationResult:
     """Dilate every finished flight into a full mission (the paper's Algorithm 1).
 
+    ``profile``: a loaded :class:`Profile`, or a packaged name / path for :func:`load_profile`.
     ``vehicle_or_stall_speed``: the stall speed in m/s, or an object with
     ``stall_speed(altitude_m) -> float | None`` (evaluated at the profile's
     ``stall_speed_altitude``), or None for a wingless vehicle (``reference_speed`` is used).
     ``seed``: the scenario seed; draws depend on (seed, mission id) only.
     ``tolerance``: velocity tolerance (m/s) of cruise compression. ``randomize=False`` uses mu.
     """
+    if not isinstance(profile, Profile):
+        profile = load_profile(profile)
     rp = resolve_profile(profile, vehicle_or_stall_speed)
     fl = flights.loc[flights["status"].astype(str) == "finished"]
     ids = np.sort(fl["flight_id"].to_numpy(np.int64))
