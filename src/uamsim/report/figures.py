@@ -201,7 +201,7 @@ def c_rate_per_segment(run: RunTables, u: DisplayUnits) -> Figure:
     ax.bar(x, m["c_rate_mean"], yerr=m["c_rate_std"], color=FEASIBLE_COLOR, capsize=3,
            label=f"mean over {n} feasible missions (error bar: ±1 std)", gid="c-rate-bars")
     ax.set_ylabel("C-rate (1/h)")
-    ax.legend(loc="upper right")
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), frameon=False)
     return fig
 
 
@@ -218,7 +218,7 @@ def throttle_per_segment(run: RunTables, u: DisplayUnits) -> Figure:
     ax.bar(x + w / 2, m["forward_throttle_mean"], w, yerr=m["forward_throttle_std"], capsize=2,
            color="#ff7f0e", label="forward motor", gid="forward-bars")
     ax.set_ylabel("Throttle (duty cycle)")
-    ax.legend(loc="upper right")
+    ax.legend(loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=2, frameon=False)
     return fig
 
 
