@@ -21,7 +21,7 @@ from uamsim.schemas import FLIGHTS, SEGMENTS, TRAJECTORIES, WAYPOINTS3D, conform
 PROFILE = (data_dir("profiles") / "uber_elevate.toml").read_text(encoding="utf-8")
 
 
-def make_run(tmp_path: Path, dilation: dict | None = None) -> Path:
+def make_run(tmp_path: Path, dilation: dict | None = None, vehicle: str | None = None) -> Path:
     """A run directory as the traffic stage leaves it: three straight flights, one unfinished."""
     run = tmp_path / "run"
     run.mkdir()
@@ -43,7 +43,10 @@ def make_run(tmp_path: Path, dilation: dict | None = None) -> Path:
     write_table(conform(pd.concat(rows, ignore_index=True), TRAJECTORIES),
                 run / "trajectories.parquet")
     write_table(conform(pd.DataFrame(flights), FLIGHTS), run / "flights.parquet")
-    sc = scenario_from_dict({"name": "t", "seed": 4, "dilation": dilation or {}})
+    data = {"name": "t", "seed": 4, "dilation": dilation or {}}
+    if vehicle:
+        data["vehicle"] = {"file": vehicle}
+    sc = scenario_from_dict(data)
     sc.write(run / "scenario.toml")
     return run
 
@@ -198,3 +201,12 @@ def test_missing_vehicle_loader_is_reported_not_faked(monkeypatch):
     sc.dilation.overrides = {"transition_climb": {"speed_end": "100 mph"},
                              "decel_descent": {"speed_end": "100 mph"}}
     stage.check(sc)
+
+
+def test_wingless_vehicle_through_the_stage(tmp_path):
+    run = make_run(tmp_path, vehicle="multicopter_suave")
+    res = invoke("dilate", str(run))
+    assert res.exit_code == 0, res.output
+    summary = json.loads((run / "summary.json").read_text())["dilation"]
+    assert summary["stall_speed"] == pytest.approx(84.28 * 0.44704)  # the profile's fallback
+    assert summary["stall_speed_source"] == "reference_speed"

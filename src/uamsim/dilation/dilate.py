@@ -256,6 +256,7 @@ def dilate(trajectories: pd.DataFrame, flights: pd.DataFrame, profile: Profile |
         "flags": {str(k): int(v) for k, v in
                   zip(*np.unique(flags[flagged].astype(str), return_counts=True), strict=True)},
         "stall_speed": rp.stall_speed,
+        "stall_speed_source": rp.stall_speed_source,
     }
     return DilationResult(segments, wp, rp.stall_speed, summary)
 

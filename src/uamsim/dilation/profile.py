@@ -364,6 +364,7 @@ class ResolvedProfile:
     start_altitude: float
     stall_speed: float | None    # m/s used for "v_stall" (None if the profile does not need it)
     source: str
+    stall_speed_source: str = ""  # "vehicle", "given", "reference_speed" or "" (none)
 
     @property
     def n(self) -> int:
@@ -377,10 +378,15 @@ def stall_speed_of(vehicle_or_stall_speed: Any, profile: Profile) -> float | Non
     terminal-procedure altitude where 1.2 v_stall is flown). A wingless vehicle (None) falls
     back to ``profile.reference_speed``; without one, a profile using v_stall is an error.
     """
+    return _stall_speed(vehicle_or_stall_speed, profile)[0]
+
+
+def _stall_speed(vehicle_or_stall_speed: Any, profile: Profile) -> tuple[float | None, str]:
+    """(speed, where it came from: "given", "vehicle", "reference_speed" or "")."""
     if vehicle_or_stall_speed is None or isinstance(vehicle_or_stall_speed, int | float):
-        v = vehicle_or_stall_speed
+        v, origin = vehicle_or_stall_speed, "given"
     else:
-        v = vehicle_or_stall_speed.stall_speed(profile.stall_speed_altitude)
+        v, origin = vehicle_or_stall_speed.stall_speed(profile.stall_speed_altitude), "vehicle"
     if v is not None and (not math.isfinite(v) or v <= 0):
         raise InputError(profile.source, "v_stall", f"stall speed must be positive (got {v})")
     if v is None:
@@ -389,12 +395,13 @@ def stall_speed_of(vehicle_or_stall_speed: Any, profile: Profile) -> float | Non
                              "(no wing) and the profile writes speeds in v_stall: set "
                              "reference_speed")
         v = profile.reference_speed
-    return None if v is None else float(v)
+        origin = "reference_speed" if v is not None else ""
+    return (None if v is None else float(v)), origin
 
 
 def resolve_profile(profile: Profile, vehicle_or_stall_speed: Any) -> ResolvedProfile:
     """Resolve v_stall-relative speeds to m/s and lay the profile out as arrays."""
-    vs = stall_speed_of(vehicle_or_stall_speed, profile)
+    vs, origin = _stall_speed(vehicle_or_stall_speed, profile)
     n = len(profile.segment)
     mu = {f: np.full(n, np.nan) for f in FIELDS}
     delta = {f: np.zeros(n) for f in FIELDS}
@@ -419,4 +426,5 @@ def resolve_profile(profile: Profile, vehicle_or_stall_speed: Any) -> ResolvedPr
         kinds=tuple(s.kind for s in profile.segment), alt_end=alt_end, mu=mu, delta=delta,
         cont=cont, cruise_index=ci, cruise_altitude=profile.cruise_altitude,
         cruise_speed=spd.mu.si(vs) if isinstance(spd, Random) else math.nan,
-        start_altitude=profile.start_altitude, stall_speed=vs, source=profile.source)
+        start_altitude=profile.start_altitude, stall_speed=vs, source=profile.source,
+        stall_speed_source=origin)

@@ -63,7 +63,9 @@ def summary_table(result: DilationResult) -> Table:
     table.add_row("segments", f"{s['segments']:d}")
     table.add_row("cruise legs", f"{s['cruise_legs']:d}")
     vs = s.get("stall_speed")
-    table.add_row("v_stall used (m/s)", "n/a" if vs is None else f"{vs:.2f}")
+    origin = {"reference_speed": " (profile reference_speed: no wing)"}.get(
+        s.get("stall_speed_source", ""), "")
+    table.add_row(f"v_stall used{origin}", "n/a" if vs is None else f"{vs:.2f} m/s")
     table.add_row("flagged segments", f"{s['flagged_segments']:d}")
     table.add_row("flagged missions", f"{s['flagged_missions']:d}")
     for flag, count in s["flags"].items():
