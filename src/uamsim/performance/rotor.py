@@ -20,7 +20,7 @@ import numpy as np
 
 _KAPPA = 1.15
 _K = (-1.125, -1.372, -1.718, -0.655)
-_NEWTON_STEPS = 30
+_NEWTON_STEPS = 20
 
 
 def hover_induced_velocity(thrust: np.ndarray, rho: np.ndarray, disc_area: float) -> np.ndarray:
@@ -56,10 +56,17 @@ def induced_velocity(thrust: np.ndarray, rho: np.ndarray, disc_area: float,
     safe = np.where(vh > 0, vh, 1.0)
     x = np.asarray(v_perp, dtype=float) / safe
     mu = np.abs(np.asarray(v_par, dtype=float)) / safe
-    axial = _axial_lambda(x)
-    edgewise = _glauert_lambda(x, mu)
-    w = np.clip(mu, 0.0, 1.0)
-    lam = np.where(x >= 0, edgewise, (1 - w) * axial + w * edgewise)
+    x, mu = np.broadcast_arrays(x, mu)
+    lam = _axial_lambda(x)
+    edge = np.flatnonzero(mu.ravel() > 0)  # Glauert only where there is edgewise flow
+    if edge.size:
+        xe, me = x.ravel()[edge], mu.ravel()[edge]
+        glauert = _glauert_lambda(xe, me)
+        w = np.clip(me, 0.0, 1.0)
+        lam_e = np.where(xe >= 0, glauert, (1 - w) * lam.ravel()[edge] + w * glauert)
+        lam = lam.copy().ravel()
+        lam[edge] = lam_e
+        lam = lam.reshape(x.shape)
     return np.where(vh > 0, lam * vh, 0.0)
 
 

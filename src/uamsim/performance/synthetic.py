@@ -22,11 +22,17 @@ def _row(mid: int, seq: int, kind: str, t0: float, dur: float, h0: float, h1: fl
             "flag": flag, "note": ""}
 
 
-def paper_mission(mission_id: int, cruise_legs: list[tuple[float, float]], *,
-                  v_term: float = 1.2 * 84.28 * MPH, v_cruise: float = 110 * MPH,
-                  hover_rate: float = 500 * FPM, climb_rate: float = 500 * FPM,
-                  descent_rate: float = 500 * FPM, hold: float = 50.0,
-                  t0: float = 0.0) -> pd.DataFrame:
+def paper_mission(mission_id: int, cruise_legs: list[tuple[float, float]], **kw: float
+                  ) -> pd.DataFrame:
+    """One mission of the paper's Table 4 profile as a segments table (see mission_rows)."""
+    return pd.DataFrame(mission_rows(mission_id, cruise_legs, **kw))
+
+
+def mission_rows(mission_id: int, cruise_legs: list[tuple[float, float]], *,
+                 v_term: float = 1.2 * 84.28 * MPH, v_cruise: float = 110 * MPH,
+                 hover_rate: float = 500 * FPM, climb_rate: float = 500 * FPM,
+                 descent_rate: float = 500 * FPM, hold: float = 50.0,
+                 t0: float = 0.0) -> list[dict]:
     """One mission of the paper's Table 4 profile. ``cruise_legs``: (speed m/s, duration s)
     at 1500 ft; the aircraft accelerates to the first leg's speed and decelerates from the
     last leg's. Speeds within a leg are constant (each leg one row, as the dilation makes)."""
@@ -62,15 +68,15 @@ def paper_mission(mission_id: int, cruise_legs: list[tuple[float, float]], *,
     dur_t = (h_a - h50) / (0.5 * (w_t0 + w_t1))
     add("transition_descent", dur_t, h_a, h50, v_term, 0.0, -w_t0, -w_t1)
     add("hover_descent", 2 * h50 / w_t1, h50, 0.0, 0.0, 0.0, -w_t1, 0.0)
-    return pd.DataFrame(rows)
+    return rows
 
 
 def synthetic_missions(n: int, seed: int = 0, *, mean_legs: int = 20) -> pd.DataFrame:
     """``n`` paper-like missions: cruise of a random number of legs at 80-100 % of 100 mph
     (occasionally slower, as when the UTM slows a flight to avoid another), 10-60 s each.
-    Vectorized construction of the rows is not needed at benchmark sizes; deterministic."""
+    Deterministic for a seed."""
     rng = np.random.default_rng(seed)
-    frames = []
+    rows: list[dict] = []
     t = 0.0
     for mid in range(n):
         k = int(rng.integers(max(1, mean_legs // 2), mean_legs * 3 // 2 + 1))
@@ -78,6 +84,6 @@ def synthetic_missions(n: int, seed: int = 0, *, mean_legs: int = 20) -> pd.Data
         slow = rng.random(k) < 0.02
         speeds[slow] = rng.uniform(0.3, 0.8, int(slow.sum())) * 100 * MPH
         legs = list(zip(speeds.tolist(), rng.uniform(10, 60, k).tolist(), strict=True))
-        frames.append(paper_mission(mid, legs, hold=float(rng.uniform(42, 60)), t0=t))
+        rows += mission_rows(mid, legs, hold=float(rng.uniform(42, 60)), t0=t)
         t += 60.0
-    return pd.concat(frames, ignore_index=True)
+    return pd.DataFrame(rows)

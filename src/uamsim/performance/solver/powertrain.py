@@ -37,14 +37,21 @@ class GroupModel:
     def electric(self, thrust_total: np.ndarray, rho: np.ndarray, v_perp: np.ndarray,
                  v_par: np.ndarray | float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """(bus power W for the whole group, motor voltage V) for a total group thrust."""
-        t = np.maximum(thrust_total, 0.0) / self.count
-        p = shaft_power(t, rho, self.disc_area, self.figure_of_merit, v_perp, v_par)
-        omega = rotor_speed(t, rho, self.pitch, self.omega_design, self.thrust_design,
+        thrust_total, rho, v_perp, v_par = np.broadcast_arrays(thrust_total, rho, v_perp, v_par)
+        shape = thrust_total.shape
+        on = np.flatnonzero(thrust_total.ravel() > 0)  # rotors that are off cost nothing
+        t = thrust_total.ravel()[on] / self.count
+        r = rho.ravel()[on]
+        p = shaft_power(t, r, self.disc_area, self.figure_of_merit, v_perp.ravel()[on],
+                        v_par.ravel()[on])
+        omega = rotor_speed(t, r, self.pitch, self.omega_design, self.thrust_design,
                             self.rho_design)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            torque = np.where((omega > 0) & (t > 0), p / np.where(omega > 0, omega, 1.0), 0.0)
+        torque = p / omega
         i, vm = operating_point(self.motor, omega, torque)
-        return self.count * vm * i / self.esc_efficiency, vm
+        power, volts = np.zeros(thrust_total.size), np.zeros(thrust_total.size)
+        power[on] = self.count * vm * i / self.esc_efficiency
+        volts[on] = vm
+        return power.reshape(shape), volts.reshape(shape)
 
 
 def group_model(vehicle: Vehicle, g: RotorGroup, file: object = None) -> GroupModel:
