@@ -84,8 +84,14 @@
         inLos[losA[e]] = 1; inLos[losB[e]] = 1; pairs.push(e);
       }
     }
-    S.nLos = pairs.length;
+    S.nLos = countLos();
     return pairs;
+  }
+
+  function countLos() {
+    var n = 0;
+    for (var f = 0; f < nF; f++) n += inLos[f];
+    return n;
   }
 
   var COLORS = ["#7f7f7f", "#1f77b4", "#ff7f0e"];
@@ -209,7 +215,7 @@
     var slider = document.getElementById("time");
     if (document.activeElement !== slider) slider.value = S.t;
     document.getElementById("clock").textContent = clock(S.t);
-    info(false);
+    info(!S.playing);
     S.dirty = false;
   }
 
