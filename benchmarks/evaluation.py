@@ -6,7 +6,7 @@
    segments.parquet, evaluate, write the three tables, print Table 2), and ``evaluate``
    alone.
 2. 10,000 synthetic paper-like missions (uamsim.performance.synthetic: Table 4 profile,
-   5-30 cruise legs each) are evaluated; missions per second, wall time, peak traced memory.
+   10-30 cruise legs each) are evaluated; missions per second, wall time, peak traced memory.
 
 Run: ``python benchmarks/evaluation.py [--missions N] [--repeat K]``.
 """

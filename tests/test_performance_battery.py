@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from uamsim.performance import evaluate
 from uamsim.performance.synthetic import MPH, paper_mission, synthetic_missions
@@ -110,3 +112,29 @@ def test_order_of_rows_does_not_matter(cora):
     a = evaluate(seg, cora).mission_results
     b = evaluate(seg.sample(frac=1.0, random_state=0), cora).mission_results
     pd.testing.assert_frame_equal(a, b)
+
+
+def test_deterministic_and_empty(cora):
+    seg = synthetic_missions(3, seed=5)
+    a, b = evaluate(seg, cora), evaluate(seg, cora)
+    pd.testing.assert_frame_equal(a.timeseries, b.timeseries)
+    pd.testing.assert_frame_equal(a.segment_results, b.segment_results)
+    empty = evaluate(seg.iloc[:0], cora)
+    assert len(empty.timeseries) == 0 and len(empty.mission_results) == 0
+
+
+@settings(max_examples=200, deadline=None)
+@given(p=st.floats(0.0, 5e5), soc=st.floats(0.0, 1.0), r0=st.floats(1e-4, 0.1))
+def test_closed_form_current(p, soc, r0):
+    from uamsim.performance import battery
+
+    e_max = 90 * 3.6e6
+    voc = battery.open_circuit_voltage(np.array(soc), 500.0)
+    r = battery.resistance(np.array(soc), np.array(p), r0, e_max)
+    i, ok = battery.current(np.array(p), voc, r)
+    if ok:
+        v = battery.loaded_voltage(voc, i, r)
+        assert float(v * i) == pytest.approx(p, rel=1e-9, abs=1e-6)
+        assert 0 <= float(v) <= float(voc)
+    else:
+        assert p > float(voc) ** 2 / (4 * float(r))
