@@ -67,3 +67,14 @@ def test_missing_segments_table(tmp_path):
     scenario_from_dict({"name": "t"}).write(run / "scenario.toml")
     res = CliRunner().invoke(app, ["evaluate", str(run)])
     assert res.exit_code == 2 and "segments.parquet" in res.output
+
+
+def test_bad_segments_table(tmp_path):
+    run = make_run(tmp_path)
+    seg = synthetic_missions(2, seed=1)
+    seg.loc[3, "segment"] = "barrel_roll"
+    write_table(conform(seg, SEGMENTS), run / "segments.parquet")
+    res = CliRunner().invoke(app, ["evaluate", str(run)])
+    assert res.exit_code == 2
+    assert "segments.parquet: segment: unknown segment kind 'barrel_roll'" in res.output
+    assert not (run / "mission_results.parquet").exists()

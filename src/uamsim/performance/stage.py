@@ -14,7 +14,7 @@ import pandas as pd
 from rich.console import Console
 from rich.table import Table
 
-from uamsim.io import read_table, write_json, write_table
+from uamsim.io import read_table, write_table
 from uamsim.performance.solver.evaluate import EvaluationResult, evaluate
 from uamsim.performance.solver.powertrain import powertrain
 from uamsim.scenario import Scenario
@@ -87,11 +87,10 @@ def run(sc: Scenario, run_dir: Path, console: Console) -> dict:
     run_dir = Path(run_dir)
     vehicle = vehicle_of(sc)
     segments: pd.DataFrame = read_table(run_dir / "segments.parquet")
-    result = evaluate(segments, vehicle, sc.evaluation)
+    result = evaluate(segments, vehicle, sc.evaluation, source=run_dir / "segments.parquet")
     result.info["vehicle"] = vehicle.name
     write_result(result, run_dir)
     out = summary(result)
-    write_json(out, run_dir / "evaluation_summary.json")
     main, split = table2(result)
     console.print(main)
     if split is not None:

@@ -67,33 +67,36 @@ class EvaluationResult:
     info: dict[str, Any] = field(default_factory=dict)
 
 
-def _check_segments(segments: pd.DataFrame) -> pd.DataFrame:
+def _check_segments(segments: pd.DataFrame, source: object) -> pd.DataFrame:
     missing = [c for c in SEGMENTS.names if c not in segments.columns]
     if missing:
-        raise InputError("segments", None, f"missing column(s) {', '.join(missing)}")
+        raise InputError(source, None, f"missing column(s) {', '.join(missing)}")
     seg = segments.sort_values(["mission_id", "seq"], kind="stable").reset_index(drop=True)
     kinds = seg["segment"].astype(str)
     bad = ~kinds.isin(SEGMENT_KINDS)
     if bad.any():
-        raise InputError("segments", "segment", f"unknown segment kind {kinds[bad].iloc[0]!r} "
+        raise InputError(source, "segment", f"unknown segment kind {kinds[bad].iloc[0]!r} "
                          f"(known: {', '.join(SEGMENT_KINDS)})")
     num = ["t_start", "t_end", "alt_start", "alt_end", "speed_start", "speed_end",
            "vs_start", "vs_end", "distance"]
     vals = seg[num].to_numpy(dtype=float)
     if not np.isfinite(vals).all():
-        raise InputError("segments", None, "non-finite numbers in segment columns")
+        raise InputError(source, None, "non-finite numbers in segment columns")
     if (seg["t_end"] < seg["t_start"]).any():
-        raise InputError("segments", "t_end", "a segment ends before it starts")
+        raise InputError(source, "t_end", "a segment ends before it starts")
     if (seg[["speed_start", "speed_end"]] < 0).any().any():
-        raise InputError("segments", "speed_start", "negative horizontal speed")
+        raise InputError(source, "speed_start", "negative horizontal speed")
     return seg
 
 
-def evaluate(segments: pd.DataFrame, vehicle: Vehicle,
-             config: EvaluationConfig | None = None) -> EvaluationResult:
-    """Evaluate every mission of a segments table (schemas.SEGMENTS) on ``vehicle``."""
+def evaluate(segments: pd.DataFrame, vehicle: Vehicle, config: EvaluationConfig | None = None,
+             *, source: object = "segments") -> EvaluationResult:
+    """Evaluate every mission of a segments table (schemas.SEGMENTS) on ``vehicle``.
+
+    ``source`` names the table in errors (InputError for missing columns, unknown segment
+    kinds, non-finite numbers, negative durations or speeds)."""
     cfg = config or EvaluationConfig()
-    seg = _check_segments(segments)
+    seg = _check_segments(segments, source)
     pt = powertrain(vehicle)
     mids = seg["mission_id"].to_numpy()
     starts = np.flatnonzero(np.r_[True, mids[1:] != mids[:-1]]) if len(seg) else np.array([0])
@@ -238,7 +241,7 @@ def _evaluate_chunk(seg: pd.DataFrame, vehicle: Vehicle, pt: Powertrain,
         return cs - cs[first_pt]
 
     p_int = pf
-    energy = e0 - drained(p_int)
+    energy = np.maximum(e0 - drained(p_int), 0.0)  # an empty battery stays empty
     residual = 0.0
     for _ in range(PASSES):
         soc = energy / e_max
@@ -246,7 +249,7 @@ def _evaluate_chunk(seg: pd.DataFrame, vehicle: Vehicle, pt: Powertrain,
         r = battery.resistance(soc, pf, bat.resistance, e_max)
         i, ok = battery.current(pf, voc, r)
         p_int = voc * i
-        new = e0 - drained(p_int)
+        new = np.maximum(e0 - drained(p_int), 0.0)
         residual = float(np.max(np.abs(new - energy), initial=0.0)) / e_max
         energy = new
     soc = energy / e_max
