@@ -138,3 +138,33 @@ def test_closed_form_current(p, soc, r0):
         assert 0 <= float(v) <= float(voc)
     else:
         assert p > float(voc) ** 2 / (4 * float(r))
+
+
+def test_vectorized_battery_matches_sequential_integration(cora):
+    """The fixed-point cumulative scheme against a plain time-stepping loop (Heun) written
+    here with the Datta formulas by hand, on the same power history."""
+    seg = paper_mission(0, [(44.0, 300.0), (40.0, 200.0)])
+    ts = evaluate(seg, cora).timeseries
+    bat = cora.battery
+    e_max, r0, vmax = bat.max_energy, bat.resistance, bat.max_voltage
+
+    def p_internal(e: float, p: float) -> float:
+        x = e / e_max
+        voc = vmax * (-1.031 * math.exp(-35 * x) + 3.685 + 0.2156 * x - 0.1178 * x**2
+                      + 0.3201 * x**3) / 4.1
+        f = max(1 - math.exp(-20 * x) - math.exp(-20 * (1 - x)), 0.0)
+        r = r0 * (1 + 3600 * p / e_max * f)
+        i = (voc - math.sqrt(voc**2 - 4 * r * p)) / (2 * r)
+        return voc * i
+
+    t, p = ts["t"].to_numpy(), ts["power"].to_numpy()
+    e = [bat.initial_soc * e_max]
+    for k in range(len(t) - 1):
+        dt = t[k + 1] - t[k]
+        k1 = p_internal(e[-1], p[k])
+        k2 = p_internal(e[-1] - k1 * dt, p[k + 1])
+        e.append(e[-1] - 0.5 * (k1 + k2) * dt)
+    drop_seq = e[0] - e[-1]
+    drop_vec = ts["energy"].iloc[0] - ts["energy"].iloc[-1]
+    assert drop_vec == pytest.approx(drop_seq, rel=1e-4)
+    assert np.allclose(ts["energy"], e, rtol=1e-5)
