@@ -189,22 +189,19 @@ class StrategicOptions(Section):
     planner: str = "decoupled"  # decoupled | sipp | local
     max_ground_delay: Duration = Field(1800.0, ge=0)  # later departures are not tried: cancelled
     max_time_factor: float = Field(2.0, ge=1.0)  # plan airborne time <= factor x ideal time
-    reactive: str | None = None  # reactive avoidance flown on top of the plan (e.g. "mvp")
+    reactive: bool = False  # fly traffic.avoidance on top of the plan (else the plan exactly)
     cell_size: Length | None = Field(None, gt=0)  # SIPP grid cell; default v_max * dt
     lookahead: Duration = Field(60.0, gt=0)  # local planner: velocity-obstacle horizon
     max_expansions: int = Field(20_000, gt=0)  # SIPP: search nodes per departure time
 
-    @field_validator("planner", "reactive")
+    @field_validator("planner")
     @classmethod
-    def _registered(cls, value: str | None, info: ValidationInfo) -> str | None:
+    def _registered(cls, value: str) -> str:
         from uamsim.traffic import registry
 
-        if value is None:
-            return value
-        kind = "planner" if info.field_name == "planner" else "avoidance"
-        names = registry.names(kind)
+        names = registry.names("planner")
         if value not in names:
-            raise ValueError(f"unknown {kind} {value!r} (known: {', '.join(names)})")
+            raise ValueError(f"unknown planner {value!r} (known: {', '.join(names)})")
         return value
 
 

@@ -10,8 +10,13 @@ import importlib
 from collections.abc import Callable
 from typing import Any
 
-_REGISTRY: dict[str, dict[str, Any]] = {"access": {}, "avoidance": {}, "structure": {}}
-_MODULES = ("uamsim.traffic.access", "uamsim.traffic.avoidance", "uamsim.traffic.airspace")
+_REGISTRY: dict[str, dict[str, Any]] = {"access": {}, "avoidance": {}, "structure": {},
+                                         "planner": {}}
+_MODULES = ("uamsim.traffic.access", "uamsim.traffic.avoidance", "uamsim.traffic.airspace",
+            "uamsim.traffic.orca", "uamsim.traffic.planning.strategic",
+            "uamsim.traffic.planning.decoupled", "uamsim.traffic.planning.sipp",
+            "uamsim.traffic.planning.local",
+)
 _loaded = False
 
 

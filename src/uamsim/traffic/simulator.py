@@ -98,6 +98,8 @@ class Simulation:
         self.rng = np.random.default_rng(np.random.SeedSequence([sc.seed, 0x7AFF1C]))
         self.access = registry.get("access", tr.access)
         self.access_needs_tree = tr.access != "none"
+        # strategic access: flights fly published 4D plans (uamsim.traffic.planning)
+        self.strategic = self.access(sc) if getattr(self.access, "planned", False) else None
         self.avoid = registry.get("avoidance", tr.avoidance)
         self.structure = registry.get("structure", sc.airspace.structure)
         self.layered = sc.airspace.structure != "free"  # pairs must share a layer to interact
@@ -179,9 +181,12 @@ class Simulation:
     def _take_off(self) -> None:
         if self.waiting.size == 0:
             return
-        origins = self.f["orig"][self.waiting]
-        tree = cKDTree(self.p) if self.access_needs_tree and self.air.size else None
-        ok = self.access(origins, tree, self.R)
+        if self.strategic is not None:
+            ok = self._planned_departures()
+        else:
+            origins = self.f["orig"][self.waiting]
+            tree = cKDTree(self.p) if self.access_needs_tree and self.air.size else None
+            ok = self.access(origins, tree, self.R)
         go = self.waiting[ok]
         if go.size:
             self.waiting = self.waiting[~ok]
@@ -190,6 +195,20 @@ class Simulation:
             self.air = np.concatenate([self.air, go])
             self.p = np.concatenate([self.p, self.f["orig"][go]])
             self.v = np.concatenate([self.v, np.zeros((go.size, 2))])
+
+    def _planned_departures(self) -> np.ndarray:
+        """Strategic access: plan the flights that have no plan yet (creation order), cancel
+        those without one; the mask of waiting flights whose plan starts now."""
+        new = self.waiting[~self.strategic.has_plan(self.waiting)]
+        if new.size:
+            start = self.strategic.plan(new, self.f["orig"][new], self.f["dest"][new],
+                                        self.f["layer"][new], self.steps)
+            cancelled = new[start < 0]
+            if cancelled.size:
+                self.f.cols["status"][cancelled] = CANCELLED
+                self.waiting = self.waiting[~np.isin(self.waiting, cancelled)]
+                self._left_system(cancelled)
+        return self.strategic.departures(self.waiting, self.steps)
 
     def _desired(self) -> np.ndarray:
         to_goal = self.f["dest"][self.air] - self.p
@@ -205,6 +224,8 @@ class Simulation:
         n = self.air.size
         if n:
             vd = self._desired()
+            if self.strategic is not None:
+                vd = self.strategic.desired(self.air, self.steps, self.p, vd)
             tree_now = cKDTree(self.p) if n > 1 else None
             pairs = (tree_now.query_pairs(self.pair_radius, output_type="ndarray")
                      if tree_now is not None else np.zeros((0, 2), dtype=np.int64))
@@ -215,6 +236,8 @@ class Simulation:
             intr = np.concatenate([pairs[:, 1], pairs[:, 0]])
             v_new = self.avoid(self.p, self.v, vd, own, intr, self.params)
             v_new = clamp_speed(v_new, vd, tr.v_min, tr.v_max)
+            if self.strategic is not None:
+                v_new = self.strategic.flown(self.air, self.steps, v_new)
             self.v = v_new
             if tr.record_trajectories:
                 self.traj.append((self.air.copy(), np.full(n, self.t), self.p[:, 0].copy(),
@@ -243,6 +266,8 @@ class Simulation:
         gap = dest - self.p
         d = np.hypot(gap[:, 0], gap[:, 1])
         done = d < self.sc.traffic.goal_tolerance
+        if self.strategic is not None:
+            done = self.strategic.may_arrive(self.air, self.steps, done)
         if not done.any():
             return
         ids, pd_, dd, gd = self.air[done], self.p[done], d[done], gap[done]
@@ -260,10 +285,14 @@ class Simulation:
         c["status"][ids] = FINISHED
         c["length"][ids] += dd
         self.valid_finished += int(c["valid"][ids].sum())
-        if self._old_left > 0:
-            self._old_left -= int((c["desired"][ids] <= self.t_density).sum())
         keep = ~done
         self.air, self.p, self.v = self.air[keep], self.p[keep], self.v[keep]
+        self._left_system(ids)
+
+    def _left_system(self, ids: np.ndarray) -> None:
+        """Flights ``ids`` left the system (arrived or cancelled): update the t0 marker."""
+        if self._old_left > 0:
+            self._old_left -= int((self.f["desired"][ids] <= self.t_density).sum())
         if self._old_left == 0 and not np.isfinite(self.t0):
             self.t0 = self.t  # every agent now present was created after t_density
             self._old_left = -1
@@ -318,6 +347,9 @@ class Simulation:
                                   nmac_distance=tr.nmac_distance, v_max=tr.v_max,
                                   t0=float(self.t0), t_end=self.t)
         metrics.update(steps=self.steps, t_density=self.t_density)
+        metrics.update(self.strategic.metrics(f["valid"]) if self.strategic is not None else
+                       {"planning_time_mean": float("nan"), "planning_time_max": float("nan"),
+                        "planned_flights": 0})
         return TrafficResult(
             flights=flights[FLIGHTS.names], trajectories=traj, los_events=los, t_end=self.t,
             t_density=self.t_density, t0=float(self.t0), steps=self.steps, metrics=metrics)

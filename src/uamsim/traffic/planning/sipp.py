@@ -1,0 +1,202 @@
+"""Preflight planner ``sipp``: Safe Interval Path Planning on an 8-connected grid.
+
+After Phillips & Likhachev, "SIPP: Safe interval path planning for dynamic environments"
+(ICRA 2011), as used by Ramee & Mavris (SciTech 2021; shared/reference/utm_simulator.md).
+Assumptions: the grid is aligned on the origin with cells ``cell_size`` wide (default
+v_max * dt, about one separation); a move to one of the 8 neighbours takes the fewest whole
+steps that keep the speed <= v_max (1 step straight, 2 diagonal at the default size); the goal
+snaps to the nearest grid point and a last leg flies to the exact destination. Time is the
+simulation's step grid. Per cell, the safe intervals are the maximal runs of steps in which
+holding there conflicts with no published plan (closed-form closest approach, segments found
+through the (cell, step) index, computed lazily per cell). The search is A* over (cell, safe
+interval) with the earliest arrival as cost and the octile move time as heuristic; every move is
+checked against the published plans at the departure step chosen (the earliest one within the
+source interval whose move is free and lands inside the target interval). Waiting on the ground
+before take-off is free and is the ground delay.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+import numpy as np
+
+from uamsim.traffic.planning.plans import Plan, PlanIndex, PlanRequest, min_distance
+from uamsim.traffic.registry import register
+
+_DIRS = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
+_BATCH = 8  # departure times tried per move and round
+
+
+class _Intervals:
+    """Lazy safe intervals per grid cell over the planning window."""
+
+    def __init__(self, index: PlanIndex, origin: np.ndarray, g: float, k0: int, K: int,
+                 dt: float) -> None:
+        self.index, self.origin, self.g, self.k0, self.K, self.dt = index, origin, g, k0, K, dt
+        self.cache: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+
+    def pos(self, cell: tuple[int, int]) -> np.ndarray:
+        return self.origin + self.g * np.array(cell, dtype=float)
+
+    def ensure(self, cells: list[tuple[int, int]]) -> None:
+        todo = [c for c in cells if c not in self.cache]
+        if not todo:
+            return
+        xy = self.origin + self.g * np.array(todo, dtype=float)
+        unsafe = np.zeros((len(todo), self.K + 1), dtype=bool)
+        q, s = self.index.near_window(xy, self.k0, self.k0 + self.K)
+        if q.size:
+            idx = self.index
+            hit = min_distance(xy[q] - idx.p0[s], -idx.v[s], self.dt) < idx.R
+            unsafe[q[hit], idx.k[s[hit]] - self.k0] = True
+        for n, c in enumerate(todo):
+            safe = ~unsafe[n]
+            edges = np.diff(np.r_[0, safe.astype(np.int8), 0])
+            self.cache[c] = (np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1)
+
+    def get(self, cell: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+        self.ensure([cell])
+        return self.cache[cell]
+
+
+def _first_free(index: PlanIndex, k0: int, dt: float, x_from: np.ndarray,
+                tries: list[tuple[np.ndarray, int, int, int]]) -> list[int]:
+    """For each try (velocity w, duration, first and last departure step relative to k0): the
+    earliest departure whose move from ``x_from`` is free of conflicts with the published
+    plans, or -1. All tries are tested together, ``_BATCH`` departure steps per round."""
+    out = [-1] * len(tries)
+    todo = list(range(len(tries)))
+    first = [t[2] for t in tries]
+    while todo:
+        ks, ps, vs, slots = [], [], [], []
+        base = 0
+        counts = []
+        for n in todo:
+            w, dur, _, hi = tries[n]
+            nt = min(_BATCH, hi - first[n] + 1)
+            sub = np.arange(dur)
+            tau = first[n] + np.arange(nt)
+            ks.append((k0 + tau[:, None] + sub[None, :]).ravel())
+            ps.append(np.tile(x_from + w * dt * sub[:, None], (nt, 1)))
+            vs.append(np.broadcast_to(w, (nt * dur, 2)))
+            slots.append(base + np.repeat(np.arange(nt), dur))
+            counts.append(nt)
+            base += nt
+        conf = index.conflicts(np.concatenate(ks), np.concatenate(ps), np.concatenate(vs))
+        blocked = np.bincount(np.concatenate(slots), weights=conf, minlength=base) > 0
+        nxt = []
+        start = 0
+        for n, nt in zip(todo, counts, strict=True):
+            free = np.flatnonzero(~blocked[start:start + nt])
+            start += nt
+            if free.size:
+                out[n] = first[n] + int(free[0])
+            elif first[n] + nt - 1 < tries[n][3]:
+                first[n] += nt
+                nxt.append(n)
+        todo = nxt
+    return out
+
+
+@register("planner", "sipp")
+def plan_sipp(req: PlanRequest, index: PlanIndex) -> Plan | None:
+    """SIPP plan origin -> destination, or None when the search finds none within the bounds
+    (departure within ``max_delay`` steps, landing within ``max_delay + max_air`` steps, at most
+    ``max_expansions`` expanded states)."""
+    dt, vmax = req.dt, req.v_max
+    o = np.asarray(req.origin, float)
+    d = np.asarray(req.destination, float)
+    g = req.cell_size or vmax * dt
+    hop = vmax * dt
+    dur_card = max(1, math.ceil(g / hop - 1e-9))
+    dur_diag = max(1, math.ceil(math.sqrt(2.0) * g / hop - 1e-9))
+    goal = tuple(np.rint((d - o) / g).astype(int).tolist())
+    x_goal = o + g * np.array(goal, dtype=float)
+    last = float(np.hypot(*(d - x_goal)))
+    dur_last = math.ceil(last / hop - 1e-9) if last > 1e-9 else 0
+    K = req.max_delay + req.max_air + 2 * dur_diag + dur_last
+    iv = _Intervals(index, o, g, req.k0, K, dt)
+
+    def h(cell: tuple[int, int]) -> int:
+        dx, dy = abs(cell[0] - goal[0]), abs(cell[1] - goal[1])
+        return dur_card * (max(dx, dy) - min(dx, dy)) + dur_diag * min(dx, dy) + dur_last
+
+    # nodes: (cell or None for the destination, arrival step, last step it may hold, parent,
+    # departure step from the parent)
+    nodes: list[tuple] = [((0, 0), 0, req.max_delay - 1, -1, -1)]  # ground: hold is free
+    best: dict[tuple, int] = {}
+    heap = [(h((0, 0)), 0, 0, 0)]
+    counter = 1
+    expansions = 0
+    while heap:
+        _, _, _, ni = heapq.heappop(heap)
+        cell, t, hold_end, _, _ = nodes[ni]
+        if cell is None:
+            return _plan(nodes, ni, iv, d, req.k0)
+        expansions += 1
+        if expansions > req.max_expansions:
+            return None
+        xa = iv.pos(cell)
+        moves = []  # (target cell or None, duration, velocity)
+        if cell == goal:
+            if dur_last == 0:
+                return _plan(nodes, ni, iv, d, req.k0)
+            moves.append((None, dur_last, (d - xa) / (dur_last * dt)))
+        nbrs = [(cell[0] + a, cell[1] + b) for a, b in _DIRS]
+        iv.ensure(nbrs)
+        for (a, b), nb in zip(_DIRS, nbrs, strict=True):
+            dur = dur_diag if a and b else dur_card
+            moves.append((nb, dur, g * np.array([a, b], dtype=float) / (dur * dt)))
+        combos = []  # (target key, velocity, duration, first and last departure step, hold end)
+        for nb, dur, w in moves:
+            tau_lo, tau_hi = t, min(hold_end + 1, K - dur)
+            if nb is None:
+                targets = [(0, tau_lo, tau_hi, 0)]
+            else:
+                starts, ends = iv.cache[nb]
+                sel = (ends >= tau_lo + dur) & (starts <= tau_hi + dur)
+                targets = [(int(i), max(tau_lo, int(starts[i]) - dur),
+                            min(tau_hi, int(ends[i]) - dur), int(ends[i]))
+                           for i in np.flatnonzero(sel)]
+            for ii, lo, hi, end in targets:
+                if lo <= hi and best.get((nb, ii), K + 1) > lo + dur:
+                    combos.append(((nb, ii), w, dur, lo, hi, end))
+        if not combos:
+            continue
+        taus = _first_free(index, req.k0, dt, xa, [(c[1], c[2], c[3], c[4]) for c in combos])
+        for (key, _, dur, _, _, end), tau in zip(combos, taus, strict=True):
+            arr = tau + dur
+            if tau < 0 or best.get(key, K + 1) <= arr:
+                continue
+            best[key] = arr
+            nb = key[0]
+            nodes.append((nb, arr, end, ni, tau))
+            f = arr + (0 if nb is None else h(nb))
+            if f <= K:
+                heapq.heappush(heap, (f, -arr, counter, len(nodes) - 1))
+                counter += 1
+    return None
+
+
+def _plan(nodes: list[tuple], ni: int, iv: _Intervals, dest: np.ndarray, k0: int) -> Plan:
+    """Positions per step from the chain of nodes (ground -> ... -> destination)."""
+    chain = []
+    while ni >= 0:
+        chain.append(nodes[ni])
+        ni = nodes[ni][3]
+    chain.reverse()
+    start = chain[1][4] if len(chain) > 1 else 0  # departure from the ground
+    pts: list[np.ndarray] = []
+    for prev, node in zip(chain[:-1], chain[1:], strict=True):
+        xa = iv.pos(prev[0])
+        xb = dest if node[0] is None else iv.pos(node[0])
+        tau, arr = node[4], node[1]
+        if prev is not chain[0]:
+            pts.extend([xa] * (tau - prev[1]))  # hold in the air
+        dur = arr - tau
+        pts.extend(xa + (xb - xa) * (i / dur) for i in range(dur))
+    last = chain[-1]
+    pts.append(dest if last[0] is None else iv.pos(last[0]))
+    return Plan(start=k0 + start, xy=np.array(pts))
