@@ -4,21 +4,21 @@ The coordinator (this process) plans the runs, skips those already recorded, han
 to an executor, and records each finished batch in ``results.duckdb`` in one transaction.
 Workers never touch the DuckDB file; they return small tables.
 
-Local executor: :class:`concurrent.futures.ProcessPoolExecutor` with the ``spawn`` start
-method, not a Dask ``LocalCluster``. On one machine it gives the same futures semantics with
-no scheduler process, no nannies, no TCP ports or dashboard and no multi-second start-up; its
-one weakness, a crashed worker breaking the whole pool, is handled here (the pool is rebuilt,
-the lost runs retried, one at a time, and a run that kills its worker on its own is recorded
-as failed). Dask is used where it adds something: several machines (``--scheduler``).
+Local executor: :class:`concurrent.futures.ProcessPoolExecutor` (``forkserver`` start method
+with the pipeline preloaded, so a worker starts in milliseconds, not after seconds of imports;
+``spawn`` where there is no fork server), not a Dask ``LocalCluster``. On one machine it
+gives the same futures semantics with no scheduler process, no nannies, no TCP ports or
+dashboard and no multi-second start-up. Its one weakness, a crashed worker breaking the whole
+pool, is handled here: the pool is rebuilt, the lost runs retried one at a time, and a run
+that kills its worker on its own is recorded as failed. Dask is used where it adds
+something: several machines (``--scheduler``).
 """
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
 import os
 import signal
-import sys
+import threading
 import time
 import uuid
 from collections import deque
@@ -26,7 +26,8 @@ from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor
 from concurrent.futures import wait as cf_wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
-from multiprocessing import get_context
+from multiprocessing import get_all_start_methods, get_context
+from multiprocessing.context import BaseContext
 from pathlib import Path
 from typing import Any
 
@@ -76,12 +77,44 @@ class SweepReport:
         return self.coordinator_time / self.executed if self.executed else float("nan")
 
 
-def _worker_init() -> None:
-    """Local workers die with the coordinator (Linux) and leave Ctrl-C to it."""
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def _worker_init(coordinator: int) -> None:
+    """Local workers die with the coordinator and leave Ctrl-C to it.
+
+    A watchdog thread ends the worker within half a second of the coordinator's death (a
+    SIGKILLed coordinator cannot shut its pool down, and an idle worker would wait forever).
+    """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if sys.platform.startswith("linux"):
-        with contextlib.suppress(OSError, AttributeError):
-            ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+
+    def watch() -> None:
+        while _alive(coordinator):
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="uamsim-coordinator-watchdog", daemon=True).start()
+
+
+def _local_run(task: dict[str, Any], coordinator: int) -> dict[str, Any]:
+    if not _alive(coordinator):  # orphaned: nobody will read the result
+        os._exit(1)
+    return run_one(task)
+
+
+def _mp_context() -> BaseContext:
+    if "forkserver" in get_all_start_methods():
+        ctx = get_context("forkserver")
+        ctx.set_forkserver_preload(["uamsim.sweep._preload"])
+        return ctx
+    return get_context("spawn")
 
 
 class LocalPool:
@@ -92,8 +125,8 @@ class LocalPool:
         self._ex = self._new()
 
     def _new(self) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(self.workers, mp_context=get_context("spawn"),
-                                   initializer=_worker_init)
+        return ProcessPoolExecutor(self.workers, mp_context=_mp_context(),
+                                   initializer=_worker_init, initargs=(os.getpid(),))
 
     def describe(self) -> str:
         return f"{self.workers} local worker process{'es' if self.workers > 1 else ''}"
@@ -106,7 +139,7 @@ class LocalPool:
         return self.workers + 1
 
     def submit(self, task: dict[str, Any]) -> Future:
-        return self._ex.submit(run_one, task)
+        return self._ex.submit(_local_run, task, os.getpid())
 
     def wait(self, futures: list[Any], timeout: float) -> list[Any]:
         done, _ = cf_wait(futures, timeout=timeout, return_when=FIRST_COMPLETED)

@@ -1,0 +1,81 @@
+"""Benchmark of `uamsim sweep` on the local process pool.
+
+A sweep of the packaged paper scenario (density x avoidance x seeds, 200 runs by default) is
+run once with 1 worker and once with 2 workers, each into a fresh directory. Printed: runs per
+minute, the speed-up and parallel efficiency of 2 workers, the coordinator's own time per run
+(submitting, collecting results, DuckDB transactions) and the planning time per run
+(expanding and validating the sweep file). Wall times include the workers' start-up.
+
+    python benchmarks/sweep.py                      # 200 runs, default stages
+    python benchmarks/sweep.py --seeds 4 --stages traffic
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+from uamsim.sweep import load_sweep, run_sweep
+
+
+def sweep_file(folder: Path, densities: list[int], seeds: int, stages: list[str] | None) -> Path:
+    lines = ['name = "bench"', 'base = "paper"', f"seeds = {seeds}"]
+    if stages:
+        lines.append("stages = [" + ", ".join(f'"{s}"' for s in stages) + "]")
+    lines += ["[axes]", f'"traffic.level.n_agents" = {densities}',
+              '"traffic.avoidance" = ["mvp", "straight"]']
+    path = folder / "bench.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--densities", default="10,20,30,40,50",
+                    help="n_agents values (comma separated)")
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--stages", default=None, help="comma separated (default: the sweep's)")
+    ap.add_argument("--workers", default="1,2")
+    args = ap.parse_args()
+    densities = [int(x) for x in args.densities.split(",")]
+    stages = args.stages.split(",") if args.stages else None
+    print(f"machine: {os.cpu_count()} cores, {cpu_model()} (shared with other users: "
+          "figures under load)")
+    with tempfile.TemporaryDirectory(prefix="uamsim-bench-") as tmp:
+        f = sweep_file(Path(tmp), densities, args.seeds, stages)
+        t0 = time.perf_counter()
+        sweep = load_sweep(f)
+        plan = time.perf_counter() - t0
+        n = len(sweep.runs)
+        print(f"sweep: {n} runs = {len(densities)} densities x 2 avoidance x {args.seeds} seeds, "
+              f"stages {', '.join(sweep.stages)}; planning {1000 * plan / n:.1f} ms/run")
+        rates = {}
+        for w in [int(x) for x in args.workers.split(",")]:
+            rep = run_sweep(sweep, Path(tmp) / f"w{w}", workers=w)
+            assert rep.done + rep.failed == n, rep
+            rates[w] = rep.runs_per_minute
+            print(f"{w} worker{'s' if w > 1 else ' '}: {rep.wall_time:7.1f} s, "
+                  f"{rep.runs_per_minute:7.1f} runs/min, coordinator "
+                  f"{1000 * rep.overhead_per_run:.1f} ms/run ({rep.failed} failed)")
+        if 1 in rates and 2 in rates:
+            speedup = rates[2] / rates[1]
+            print(f"speed-up with 2 workers: {speedup:.2f}x (target >= 1.8x), "
+                  f"parallel efficiency {100 * speedup / 2:.0f}%")
+
+
+if __name__ == "__main__":
+    main()

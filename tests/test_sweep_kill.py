@@ -1,0 +1,116 @@
+"""SIGKILL a real `uamsim sweep` process mid-way, resume, and compare with an uninterrupted
+sweep: no finished run lost, none duplicated, the same tables."""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from test_sweep_probe import assert_same_tables, connect, tables_of, write_sweep
+
+from uamsim.sweep import load_sweep, run_sweep
+
+pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
+
+#: 4 x 2 x 3 = 24 runs of ~0.1 s each: long enough to be killed in the middle
+BODY = ('stages = ["traffic"]\nseeds = 3\n[axes]\n"traffic.level.n_agents" = [5, 6, 7, 8]\n'
+        '"traffic.avoidance" = ["mvp", "straight"]\n')
+TOTAL = 24
+
+
+def _start(sweep_file: Path, out: Path) -> subprocess.Popen:
+    return subprocess.Popen(
+        [sys.executable, "-m", "uamsim.cli", "sweep", str(sweep_file), "-o", str(out),
+         "--workers", "2", "--no-figures"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+
+
+def _recorded(out: Path) -> int:
+    db = out / "results.duckdb"
+    if not db.is_file():
+        return 0
+    try:
+        con = connect(db, wait=5.0)
+    except Exception:
+        return 0
+    try:
+        names = {r[0] for r in con.execute("SHOW TABLES").fetchall()}
+        return con.execute("SELECT count(*) FROM runs").fetchone()[0] if "runs" in names else 0
+    finally:
+        con.close()
+
+
+def _assert_unique(out: Path) -> None:
+    con = connect(out / "results.duckdb")
+    try:
+        names = {r[0] for r in con.execute("SHOW TABLES").fetchall()}
+        for table, key in [("runs", "run_hash"), ("traffic_metrics", "run_hash"),
+                           ("flights_summary", "run_hash, flight_id")]:
+            if table not in names:
+                continue
+            n, d = con.execute(f"SELECT count(*), count(DISTINCT ({key})) FROM {table}").fetchone()
+            assert n == d, f"duplicated rows in {table}"
+    finally:
+        con.close()
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    root = tmp_path_factory.mktemp("ref")
+    report = run_sweep(load_sweep(write_sweep(root, BODY, valid_flights=60)), root / "out",
+                       workers=2)
+    assert report.done == TOTAL
+    return tables_of(root / "out")
+
+
+def _finish(sweep_file: Path, out: Path) -> None:
+    proc = _start(sweep_file, out)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err.decode()
+
+
+def test_sigkill_mid_way_then_resume(reference, tmp_path):
+    f = write_sweep(tmp_path, BODY, valid_flights=60)
+    out = tmp_path / "out"
+    proc = _start(f, out)
+    deadline = time.monotonic() + 120
+    while _recorded(out) < 3:
+        assert proc.poll() is None, "the sweep ended before it could be killed"
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL
+    before = _recorded(out)
+    assert 3 <= before < TOTAL, "killed too late to test anything"
+    _assert_unique(out)
+    _finish(f, out)
+    _assert_unique(out)
+    assert_same_tables(reference, tables_of(out))
+
+
+def test_sigkill_at_random_moments(reference, tmp_path):
+    """Kill four times at random moments (start-up, runs, commits), then let it finish."""
+    f = write_sweep(tmp_path, BODY, valid_flights=60)
+    out = tmp_path / "out"
+    rng = random.Random(20261214)
+    counts = []
+    for _ in range(4):
+        proc = _start(f, out)
+        time.sleep(rng.uniform(0.3, 2.5))
+        if proc.poll() is None:
+            os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        if (out / "results.duckdb").is_file():
+            _assert_unique(out)
+        counts.append(_recorded(out))
+    assert counts == sorted(counts), "a kill lost recorded runs"
+    _finish(f, out)
+    _assert_unique(out)
+    assert_same_tables(reference, tables_of(out))
