@@ -423,7 +423,7 @@ def save(fig: Figure, out_dir: Path, name: str, dpi: int = 150) -> tuple[Path, P
     out_dir.mkdir(parents=True, exist_ok=True)
     png, svg = out_dir / f"{name}.png", out_dir / f"{name}.svg"
     with matplotlib.rc_context(RC):
-        fig.savefig(png, dpi=dpi)
+        fig.savefig(png, dpi=dpi, pil_kwargs={"compress_level": 3})  # level 6: 2x slower
         fig.set_layout_engine("none")  # keep the layout just computed: the SVG reuses it
         fig.savefig(svg, metadata={"Date": None})
     return png, svg
