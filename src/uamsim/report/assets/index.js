@@ -111,9 +111,10 @@
       ctx.fillRect(X(s[0]), T, Math.max(X(s[1]) - X(s[0]), 1), ph);
     });
     ctx.font = "10px sans-serif"; ctx.fillStyle = "#5a6472"; ctx.textAlign = "center";
-    var last = null;
+    var last = null, right = -Infinity;
     prof.spans.forEach(function (s) {
-      if (s[2] !== last) ctx.fillText(s[2], X((s[0] + s[1]) / 2), T - 5);
+      var x = X((s[0] + s[1]) / 2), half = ctx.measureText(s[2]).width / 2 + 1;
+      if (s[2] !== last && x - half >= right) { ctx.fillText(s[2], x, T - 5); right = x + half; }
       last = s[2];
     });
     ctx.strokeStyle = "#9aa3ad"; ctx.lineWidth = 1;
