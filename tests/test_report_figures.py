@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
-from pathlib import Path
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -215,16 +212,6 @@ def test_infeasibility_breakdown_counts(run) -> None:
     assert labels == ["Departure terminal", "Cruise"]
     total = sum(np.array([p.get_height() for p in c.patches]) for c in a2.containers)
     assert list(total) == [2, 1]
-
-
-def test_write_figures_writes_png_and_svg(run, tmp_path: Path) -> None:
-    written = F.write_figures(run, U, tmp_path)
-    assert [w.spec.name for w in written] == [s.name for s in F.FIGURES]
-    for w in written:
-        assert w.png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-        root = ET.parse(w.svg).getroot()
-        assert root.tag.endswith("svg")
-        assert w.png.stat().st_size > 5000
 
 
 def test_traffic_only_run_gets_the_traffic_figures(traffic_only) -> None:

@@ -6,6 +6,7 @@ import base64
 import json
 import re
 import shutil
+import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
@@ -53,8 +54,9 @@ def fresh(tables: dict[str, Path], kind: str, tmp_path: Path) -> Path:
 def test_report_writes_figures_index_and_replay(built: Path) -> None:
     rep = built / "report"
     for spec in FIGURES:
-        assert (rep / f"{spec.name}.png").stat().st_size > 0
-        assert (rep / f"{spec.name}.svg").stat().st_size > 0
+        assert (rep / f"{spec.name}.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert (rep / f"{spec.name}.png").stat().st_size > 5000
+        assert ET.parse(rep / f"{spec.name}.svg").getroot().tag.endswith("svg")
     assert (rep / "index.html").is_file() and (rep / "replay.html").is_file()
     assert not [p for p in built.iterdir() if p.name.startswith(".report")]
 
