@@ -25,10 +25,11 @@ TOTAL = 24
 
 
 def _start(sweep_file: Path, out: Path) -> subprocess.Popen:
+    log = (sweep_file.parent / "stdout.txt").open("a")  # a file: a full pipe never blocks it
     return subprocess.Popen(
         [sys.executable, "-m", "uamsim.cli", "sweep", str(sweep_file), "-o", str(out),
          "--workers", "2", "--no-figures"],
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True)
+        stdout=log, stderr=subprocess.PIPE, start_new_session=True)
 
 
 def _recorded(out: Path) -> int:
@@ -113,4 +114,23 @@ def test_sigkill_at_random_moments(reference, tmp_path):
     assert counts == sorted(counts), "a kill lost recorded runs"
     _finish(f, out)
     _assert_unique(out)
+    assert_same_tables(reference, tables_of(out))
+
+
+def test_ctrl_c_finishes_runs_in_progress_then_resume(reference, tmp_path):
+    f = write_sweep(tmp_path, BODY, valid_flights=60)
+    out = tmp_path / "out"
+    proc = _start(f, out)
+    deadline = time.monotonic() + 120
+    while _recorded(out) < 2:
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode != 0
+    printed = (tmp_path / "stdout.txt").read_text()
+    assert "interrupted: finishing the" in printed and "stopped:" in printed, printed
+    assert 2 <= _recorded(out) < TOTAL
+    _assert_unique(out)
+    _finish(f, out)
     assert_same_tables(reference, tables_of(out))

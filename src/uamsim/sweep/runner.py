@@ -157,8 +157,12 @@ class LocalPool:
         self._ex.shutdown(wait=False, cancel_futures=True)
         self._ex = self._new()
 
-    def close(self) -> None:
-        self._ex.shutdown(wait=True, cancel_futures=True)
+    def close(self, wait: bool = True) -> None:
+        """Shut the pool down; without ``wait`` the runs in progress are abandoned."""
+        if not wait:
+            for proc in list(getattr(self._ex, "_processes", {}).values()):
+                proc.terminate()
+        self._ex.shutdown(wait=wait, cancel_futures=True)
 
 
 class DaskPool:
@@ -220,7 +224,7 @@ class DaskPool:
     def restart(self) -> None:  # a lost Dask worker is Dask's to handle (KilledWorker)
         pass
 
-    def close(self) -> None:
+    def close(self, wait: bool = True) -> None:
         self.client.close()
 
 
@@ -268,10 +272,13 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
         pool = LocalPool(min(workers or os.cpu_count() or 1, len(todo)))
     console.print(f"executor: {pool.describe()}")
     try:
-        return _loop(sweep, out_dir, todo, skipped, pool, store, axis_types, console,
-                     commit_interval)
-    finally:
-        pool.close()
+        report = _loop(sweep, out_dir, todo, skipped, pool, store, axis_types, console,
+                       commit_interval)
+    except BaseException:
+        pool.close(wait=False)
+        raise
+    pool.close()
+    return report
 
 
 def _loop(sweep: Sweep, out_dir: Path, todo: list[RunSpec], skipped: int,
@@ -308,57 +315,72 @@ def _loop(sweep: Sweep, out_dir: Path, todo: list[RunSpec], skipped: int,
         batch = []
         last_commit = time.perf_counter()
 
+    def step() -> None:
+        """Submit what fits, collect what finished, commit when due."""
+        nonlocal solo, busy
+        t0 = time.perf_counter()
+        if solo is None and suspects and not inflight:
+            solo = suspects.popleft()
+            inflight[pool.submit(make_task(solo, sweep, _rd(out_dir, solo)))] = solo
+        while solo is None and not suspects and queue and len(inflight) < pool.capacity():
+            run = queue.popleft()
+            inflight[pool.submit(make_task(run, sweep, _rd(out_dir, run)))] = run
+        busy += time.perf_counter() - t0
+        done = pool.wait(list(inflight), timeout=0.25)
+        t0 = time.perf_counter()
+        lost = False
+        for fut in done:
+            run = inflight.pop(fut)
+            out = pool.outcome(fut)
+            if out == LOST:
+                lost = True
+                if run is solo:
+                    batch.append(row(run, {"status": "failed", "error":
+                                           "the worker process died while running this run "
+                                           "(out of memory? a crash in native code?)"}))
+                else:
+                    suspects.append(run)
+            else:
+                batch.append(row(run, out))
+            if run is solo:
+                solo = None
+        if lost:  # the pool is broken: everything still in flight is lost too
+            suspects.extend(inflight.values())
+            inflight.clear()
+            solo = None
+            pool.restart()
+        busy += time.perf_counter() - t0
+        if batch and (not inflight or time.perf_counter() - last_commit >= commit_interval
+                      or len(batch) >= 512):
+            commit(final=not (queue or suspects or inflight))
+
+    stopping = False
     with _progress(console) as bar:
         task_id = bar.add_task("", total=len(todo), done=0, failed=0, running=0)
-        try:
-            while queue or suspects or inflight:
-                t0 = time.perf_counter()
-                if solo is None and suspects and not inflight:
-                    solo = suspects.popleft()
-                    inflight[pool.submit(make_task(solo, sweep, _rd(out_dir, solo)))] = solo
-                while solo is None and not suspects and queue \
-                        and len(inflight) < pool.capacity():
-                    run = queue.popleft()
-                    inflight[pool.submit(make_task(run, sweep, _rd(out_dir, run)))] = run
-                busy += time.perf_counter() - t0
-                done = pool.wait(list(inflight), timeout=0.25)
-                t0 = time.perf_counter()
-                lost = False
-                for fut in done:
-                    run = inflight.pop(fut)
-                    out = pool.outcome(fut)
-                    if out == LOST:
-                        lost = True
-                        if run is solo:
-                            batch.append(row(run, {"status": "failed", "error":
-                                                   "the worker process died while running this "
-                                                   "run (out of memory? a crash in native code?)"}))
-                        else:
-                            suspects.append(run)
-                    else:
-                        batch.append(row(run, out))
-                    if run is solo:
-                        solo = None
-                if lost:  # the pool is broken: everything still in flight is lost too
-                    suspects.extend(inflight.values())
-                    inflight.clear()
-                    solo = None
-                    pool.restart()
-                busy += time.perf_counter() - t0
-                if batch and (not inflight or time.perf_counter() - last_commit
-                              >= commit_interval or len(batch) >= 512):
-                    commit(final=not (queue or suspects or inflight))
-                bar.update(task_id, completed=counts["done"] + counts["failed"],
-                           done=counts["done"], failed=counts["failed"],
-                           running=min(len(inflight), pool.slots()))
-            commit(final=True)
-        except KeyboardInterrupt:
-            commit(final=True)
-            console.print(f"interrupted: {counts['done'] + counts['failed']} runs recorded; "
-                          "run the same command again to resume")
-            raise
+        while queue or suspects or inflight:
+            try:
+                step()
+            except KeyboardInterrupt:
+                if stopping or not inflight:
+                    commit(final=True)
+                    console.print(f"stopped: {counts['done'] + counts['failed']} runs recorded;"
+                                  " run the same command again to resume")
+                    raise
+                stopping = True
+                queue.clear()
+                suspects.clear()
+                console.print(f"interrupted: finishing the {len(inflight)} runs in progress "
+                              "(Ctrl-C again to stop now)")
+            bar.update(task_id, completed=counts["done"] + counts["failed"],
+                       done=counts["done"], failed=counts["failed"],
+                       running=min(len(inflight), pool.slots()))
+        commit(final=True)
         bar.update(task_id, completed=counts["done"] + counts["failed"], done=counts["done"],
                    failed=counts["failed"], running=0)
+    if stopping:
+        console.print(f"stopped: {counts['done'] + counts['failed']} runs recorded; "
+                      "run the same command again to resume")
+        raise KeyboardInterrupt
     wall = time.perf_counter() - t_start
     return SweepReport(len(sweep.runs), skipped, counts["done"], counts["failed"], wall, busy,
                        pool.describe())
