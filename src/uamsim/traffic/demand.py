@@ -82,3 +82,15 @@ def _vertiports(sc: Scenario, n: int, rng: np.random.Generator) -> tuple[np.ndar
         b[same] = rng.choice(len(ports), size=int(same.sum()), p=w)
         same = a == b
     return xy[a], xy[b]
+
+
+def draw_od_each(sc: Scenario, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """``n`` pairs drawn one flight at a time: the i-th flight of a run gets the same pair
+    whatever the batches it is created in, so runs of different UTM alternatives with one seed
+    fly the same flight list (creation in batches depends on when flights finish)."""
+    if n == 1:
+        return draw_od(sc, 1, rng)
+    pairs = [draw_od(sc, 1, rng) for _ in range(n)]
+    if not pairs:
+        return np.empty((0, 2)), np.empty((0, 2))
+    return np.concatenate([p[0] for p in pairs]), np.concatenate([p[1] for p in pairs])

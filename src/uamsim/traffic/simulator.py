@@ -25,7 +25,7 @@ from uamsim.scenario import Scenario
 from uamsim.schemas import FLIGHTS, LOS_EVENTS, TRAJECTORIES
 from uamsim.traffic import registry
 from uamsim.traffic.avoidance import AvoidanceParams, clamp_speed
-from uamsim.traffic.demand import draw_od
+from uamsim.traffic.demand import draw_od_each
 from uamsim.traffic.metrics import traffic_metrics
 from uamsim.traffic.separation import EpisodeTracker, step_los
 
@@ -135,7 +135,7 @@ class Simulation:
     # ---------------------------------------------------------------- demand
     def _create(self, k: int, desired: np.ndarray) -> None:
         if k > 0:
-            self._add(*draw_od(self.sc, k, self.rng), desired)
+            self._add(*draw_od_each(self.sc, k, self.rng), desired)
 
     def _add(self, o: np.ndarray, d: np.ndarray, desired: np.ndarray) -> None:
         layer = self.structure(o, d, self.sc.airspace.layers)
@@ -253,6 +253,8 @@ class Simulation:
             self.episodes.update(self.air[i[los]], self.air[j[los]], self.t + t1[los],
                                  self.t + t2[los], dmin[los], self.t)
             self.p = self.p + v_new * self.dt
+            if self.strategic is not None:  # exactly on the plan (no rounding drift)
+                self.p = self.strategic.snap(self.air, self.steps + 1, self.p)
             self.f.cols["length"][self.air] += np.hypot(v_new[:, 0], v_new[:, 1]) * self.dt
         self.t += self.dt
         self.steps += 1

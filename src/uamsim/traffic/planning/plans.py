@@ -73,7 +73,8 @@ def ranges(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     total = int(n.sum())
     if total == 0:
         return np.zeros(0, dtype=np.int64)
-    starts = np.repeat(lo - np.r_[0, np.cumsum(n)[:-1]], n)
+    csum = np.cumsum(n)
+    starts = np.repeat(lo - (csum - n), n)
     return starts + np.arange(total)
 
 

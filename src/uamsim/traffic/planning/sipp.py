@@ -22,7 +22,7 @@ import math
 
 import numpy as np
 
-from uamsim.traffic.planning.plans import Plan, PlanIndex, PlanRequest, min_distance
+from uamsim.traffic.planning.plans import Plan, PlanIndex, PlanRequest, min_distance, ranges
 from uamsim.traffic.registry import register
 
 _DIRS = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
@@ -53,7 +53,7 @@ class _Intervals:
             unsafe[q[hit], idx.k[s[hit]] - self.k0] = True
         for n, c in enumerate(todo):
             safe = ~unsafe[n]
-            edges = np.diff(np.r_[0, safe.astype(np.int8), 0])
+            edges = np.diff(np.concatenate([[0], safe.astype(np.int8), [0]]))
             self.cache[c] = (np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1)
 
     def get(self, cell: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
@@ -61,42 +61,38 @@ class _Intervals:
         return self.cache[cell]
 
 
-def _first_free(index: PlanIndex, k0: int, dt: float, x_from: np.ndarray,
-                tries: list[tuple[np.ndarray, int, int, int]]) -> list[int]:
-    """For each try (velocity w, duration, first and last departure step relative to k0): the
-    earliest departure whose move from ``x_from`` is free of conflicts with the published
-    plans, or -1. All tries are tested together, ``_BATCH`` departure steps per round."""
-    out = [-1] * len(tries)
-    todo = list(range(len(tries)))
-    first = [t[2] for t in tries]
-    while todo:
-        ks, ps, vs, slots = [], [], [], []
-        base = 0
-        counts = []
-        for n in todo:
-            w, dur, _, hi = tries[n]
-            nt = min(_BATCH, hi - first[n] + 1)
-            sub = np.arange(dur)
-            tau = first[n] + np.arange(nt)
-            ks.append((k0 + tau[:, None] + sub[None, :]).ravel())
-            ps.append(np.tile(x_from + w * dt * sub[:, None], (nt, 1)))
-            vs.append(np.broadcast_to(w, (nt * dur, 2)))
-            slots.append(base + np.repeat(np.arange(nt), dur))
-            counts.append(nt)
-            base += nt
-        conf = index.conflicts(np.concatenate(ks), np.concatenate(ps), np.concatenate(vs))
-        blocked = np.bincount(np.concatenate(slots), weights=conf, minlength=base) > 0
-        nxt = []
-        start = 0
-        for n, nt in zip(todo, counts, strict=True):
-            free = np.flatnonzero(~blocked[start:start + nt])
-            start += nt
-            if free.size:
-                out[n] = first[n] + int(free[0])
-            elif first[n] + nt - 1 < tries[n][3]:
-                first[n] += nt
-                nxt.append(n)
-        todo = nxt
+def _first_free(index: PlanIndex, k0: int, dt: float, x_from: np.ndarray, w: np.ndarray,
+                dur: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """For each try (velocity ``w``, ``dur`` steps, departure steps ``lo .. hi`` relative to
+    k0): the earliest departure whose move from ``x_from`` is free of conflicts with the
+    published plans, or -1. All tries are tested in one query, ``_BATCH`` departures each per
+    round (vectorized: rows = (try, departure), sub-rows = the move's steps)."""
+    if len(index) == 0:
+        return lo.copy()
+    reach = float(np.hypot(*(w * (dur * dt)[:, None]).T).max())  # farthest point of a move
+    quiet = index.window(index.cells_around(x_from, reach), k0 + int(lo.min()),
+                         k0 + int((hi + dur).max()))
+    if quiet.size == 0:  # nothing published near the moves: the earliest departures are free
+        return lo.copy()
+    out = np.full(len(lo), -1, dtype=np.int64)
+    first = lo.copy()
+    todo = np.arange(len(lo))
+    while todo.size:
+        nt = np.minimum(_BATCH, hi[todo] - first[todo] + 1)
+        row_try = np.repeat(todo, nt)
+        row_tau = first[row_try] + ranges(np.zeros_like(nt), nt)
+        nsub = dur[row_try]
+        sub_row = np.repeat(np.arange(row_try.size), nsub)
+        sub = ranges(np.zeros_like(nsub), nsub)
+        wt = w[row_try[sub_row]]
+        conf = index.conflicts(k0 + row_tau[sub_row] + sub, x_from + wt * (dt * sub)[:, None], wt)
+        blocked = np.bincount(sub_row, weights=conf, minlength=row_try.size) > 0
+        free = np.flatnonzero(~blocked)
+        tries, at = np.unique(row_try[free], return_index=True)  # rows are in departure order
+        out[tries] = row_tau[free[at]]
+        left = np.setdiff1d(todo, tries, assume_unique=True)
+        first[left] += nt[np.searchsorted(todo, left)]
+        todo = left[first[left] <= hi[left]]
     return out
 
 
@@ -165,8 +161,10 @@ def plan_sipp(req: PlanRequest, index: PlanIndex) -> Plan | None:
                     combos.append(((nb, ii), w, dur, lo, hi, end))
         if not combos:
             continue
-        taus = _first_free(index, req.k0, dt, xa, [(c[1], c[2], c[3], c[4]) for c in combos])
-        for (key, _, dur, _, _, end), tau in zip(combos, taus, strict=True):
+        taus = _first_free(index, req.k0, dt, xa, np.array([c[1] for c in combos]),
+                           np.array([c[2] for c in combos]), np.array([c[3] for c in combos]),
+                           np.array([c[4] for c in combos]))
+        for (key, _, dur, _, _, end), tau in zip(combos, taus.tolist(), strict=True):
             arr = tau + dur
             if tau < 0 or best.get(key, K + 1) <= arr:
                 continue

@@ -139,6 +139,13 @@ class StrategicAccess:
         here, nxt, flying = self._positions(ids, step)
         return np.where(flying[:, None], (nxt - here) / self.dt, v_new)
 
+    def snap(self, ids: np.ndarray, step: int, p: np.ndarray) -> np.ndarray:
+        """Positions at ``step`` of flights flying their plan exactly: the plan's samples."""
+        if self.reactive:
+            return p
+        here, _, _ = self._positions(ids, step)
+        return here
+
     def may_arrive(self, ids: np.ndarray, step: int, near_goal: np.ndarray) -> np.ndarray:
         """Planned flights land at the end of their plan (exact), or, flying reactively on
         top, once past the plan's end and within the goal tolerance."""

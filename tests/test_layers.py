@@ -1,0 +1,76 @@
+"""Layered airspace: heading ranges -> altitude layers; conflicts only inside a layer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import schedule_scenario
+
+from uamsim.errors import InputError
+from uamsim.scenario import scenario_from_dict
+from uamsim.traffic import simulate
+from uamsim.traffic.airspace import layered_structure
+
+TWO = [{"heading_min": "0 deg", "heading_max": "180 deg", "altitude": "1000 ft"},
+       {"heading_min": "180 deg", "heading_max": "360 deg", "altitude": "1500 ft"}]
+# flight 0 heads east (0 deg), flight 1 north (90 deg), flight 2 west (180 deg); 0 and 1 cross
+# at (50 km, 50 km) at the same time, 0 and 2 fly head-on along y = 50 km
+EAST = dict(origin_x=10_000, origin_y=50_000, destination_x=90_000, destination_y=50_000)
+NORTH = dict(origin_x=50_000, origin_y=10_000, destination_x=50_000, destination_y=90_000)
+WEST = dict(origin_x=90_000, origin_y=50_000, destination_x=10_000, destination_y=50_000)
+
+
+def layered(flights, layers=TWO):
+    return schedule_scenario(flights, airspace={"width": 100_000.0, "structure": "layers",
+                                                "layers": layers},
+                             traffic={"avoidance": "straight"})
+
+
+def test_heading_picks_the_layer():
+    sc = layered([EAST])
+    o = np.zeros((5, 2))
+    d = np.array([[1.0, 0.0], [0.0, 1.0], [-1.0, 1e-9], [-1.0, -1e-9], [0.0, -1.0]])
+    assert layered_structure(o, d, sc.airspace.layers).tolist() == [0, 0, 0, 1, 1]
+
+
+def test_wrapping_range():
+    layers = [{"heading_min": "-45 deg", "heading_max": "45 deg", "altitude": 300},
+              {"heading_min": "45 deg", "heading_max": "315 deg", "altitude": 450}]
+    sc = layered([EAST], layers)
+    o = np.zeros((4, 2))
+    d = np.array([[1.0, 0.0], [1.0, -0.9], [1.0, 1.1], [-1.0, 0.0]])
+    assert layered_structure(o, d, sc.airspace.layers).tolist() == [0, 0, 1, 1]
+
+
+def test_different_layers_never_conflict():
+    r = simulate(layered([EAST, WEST]))  # head-on, but east and west are in different layers
+    assert r.los_events.empty
+    assert r.flights.layer.tolist() == [0, 1]
+    assert r.flights.cruise_altitude.tolist() == pytest.approx([304.8, 457.2])
+
+
+def test_same_layer_can_conflict():
+    r = simulate(layered([EAST, NORTH]))  # 0 and 90 deg: both in [0, 180)
+    assert r.flights.layer.tolist() == [0, 0]
+    assert len(r.los_events) == 1
+    free = simulate(schedule_scenario([EAST, WEST], traffic={"avoidance": "straight"}))
+    assert len(free.los_events) == 1  # without layers the head-on pair does conflict
+
+
+@pytest.mark.parametrize("layers, problem", [
+    ([{"heading_min": "0 deg", "heading_max": "170 deg", "altitude": 300},
+      {"heading_min": "180 deg", "heading_max": "360 deg", "altitude": 450}], "in no layer"),
+    ([{"heading_min": "0 deg", "heading_max": "190 deg", "altitude": 300},
+      {"heading_min": "180 deg", "heading_max": "360 deg", "altitude": 450}], "overlap"),
+    ([], "at least one layer"),
+])
+def test_layers_must_cover_every_heading_once(layers, problem):
+    with pytest.raises(InputError, match=problem) as err:
+        scenario_from_dict({"airspace": {"structure": "layers", "layers": layers}})
+    assert err.value.field == "airspace.layers"
+
+
+def test_unknown_structure_is_an_input_error():
+    with pytest.raises(InputError) as err:
+        scenario_from_dict({"airspace": {"structure": "tubes"}})
+    assert err.value.field == "airspace.structure"

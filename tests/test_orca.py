@@ -1,0 +1,92 @@
+"""ORCA: hand-checked half-planes and linear program, head-on separation in the simulator."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import schedule_scenario
+
+from uamsim.traffic import simulate
+from uamsim.traffic.avoidance import AvoidanceParams
+from uamsim.traffic.orca import nearest_neighbours, orca, orca_half_planes, solve_velocities
+
+
+def permitted(point, direction, v) -> bool:
+    """v is permitted by the half-plane when it lies left of the directed line."""
+    rel = np.asarray(v) - point
+    return direction[0] * rel[1] - direction[1] * rel[0] >= -1e-9
+
+
+def test_head_on_half_plane_by_hand():
+    # A at 0 flying +x at 10 m/s, B 1000 m ahead flying -x at 10 m/s; R = 500, tau = 250 s.
+    # w = v_rel - p_rel / tau = (20 - 4, 0) points away from the cut-off disc centre, so the
+    # nearer leg decides. The legs make asin(R / d) = 30 deg with the line of sight; v_rel =
+    # (20, 0) is |v_rel| sin 30 = 10 m/s from the (right) leg at -30 deg: u = 10 (-sin 30,
+    # -cos 30) = (-5, -8.660). A takes half: point = (10, 0) + u / 2 = (7.5, -4.330), and the
+    # line runs along the leg, direction -(cos 30, -sin 30) = (-0.866, 0.5).
+    point, direction = orca_half_planes(np.array([[1000.0, 0.0]]), np.array([[10.0, 0.0]]),
+                                        np.array([[-10.0, 0.0]]), 500.0, 250.0, 10.0)
+    assert point[0] == pytest.approx([7.5, -5 * np.sqrt(3) / 2])
+    assert direction[0] == pytest.approx([-np.sqrt(3) / 2, 0.5])
+    assert not permitted(point[0], direction[0], [10.0, 0.0])  # keeping course is forbidden
+    assert permitted(point[0], direction[0], [7.5, -4.34])  # turning right is allowed
+    # the program moves the preferred velocity (10, 0) onto the line: its projection
+    v = solve_velocities(point[:, None], direction[:, None], np.ones((1, 1), bool),
+                         np.array([[10.0, 0.0]]), 45.0)
+    assert v[0] == pytest.approx([7.5, -5 * np.sqrt(3) / 2])
+
+
+def test_cut_off_half_plane_by_hand():
+    # B 1000 m ahead at rest, A at 1 m/s: the VO^tau cut-off disc has centre p/tau = (4, 0) and
+    # radius R/tau = 2; v_rel = 1 is 1 m/s short of it, A may take half: vx <= 1.5.
+    point, direction = orca_half_planes(np.array([[1000.0, 0.0]]), np.array([[1.0, 0.0]]),
+                                        np.array([[0.0, 0.0]]), 500.0, 250.0, 10.0)
+    assert point[0] == pytest.approx([1.5, 0.0])
+    assert permitted(point[0], direction[0], [1.49, 3.0])
+    assert not permitted(point[0], direction[0], [1.51, -3.0])
+
+
+def test_lp_speed_bound_and_several_lines():
+    # two half-planes x <= 1 (direction +y) and y >= 2 (direction +x) with |v| <= 3: the best
+    # point for v_pref = (3, 0) is the corner (1, 2)
+    P = np.array([[[1.0, 0.0], [0.0, 2.0]]])
+    D = np.array([[[0.0, 1.0], [1.0, 0.0]]])
+    v = solve_velocities(P, D, np.ones((1, 2), bool), np.array([[3.0, 0.0]]), 3.0)
+    assert v[0] == pytest.approx([1.0, 2.0])
+    # infeasible with |v| <= 1: least violation of both lines lies on the disc towards them
+    v = solve_velocities(P, D, np.ones((1, 2), bool), np.array([[3.0, 0.0]]), 1.0)
+    assert np.hypot(*v[0]) == pytest.approx(1.0)
+    assert v[0, 1] > 0.0
+
+
+def test_nearest_neighbours_keeps_k_closest():
+    own = np.array([0, 0, 0, 1])
+    intr = np.array([1, 2, 3, 0])
+    dist = np.array([30.0, 10.0, 20.0, 5.0])
+    assert nearest_neighbours(own, intr, dist, 2).tolist() == [False, True, True, True]
+
+
+def test_orca_resolver_is_reciprocal():
+    p = np.array([[0.0, 0.0], [1000.0, 0.0]])
+    v = np.array([[10.0, 0.0], [-10.0, 0.0]])
+    params = AvoidanceParams(min_separation=500.0, sensing_radius=5000.0, v_max=45.0,
+                             orca_radius_factor=1.0)
+    out = orca(p, v, v.copy(), np.array([0, 1]), np.array([1, 0]), params)
+    assert out[0] == pytest.approx(-out[1])  # symmetric: both turn right by the same amount
+    assert out[0, 1] < 0.0
+
+
+@pytest.mark.parametrize("dt", [1.0, 10.0])
+def test_head_on_pair_keeps_separation(dt):
+    f = [dict(origin_x=10_000, origin_y=50_000, destination_x=90_000, destination_y=50_000),
+         dict(origin_x=90_000, origin_y=50_000, destination_x=10_000, destination_y=50_000)]
+    r = simulate(schedule_scenario(f, traffic={"avoidance": "orca", "dt": dt}))
+    assert (r.flights.status == "finished").all()
+    assert r.los_events.empty
+    tr = r.trajectories
+    a, b = tr[tr.flight_id == 0], tr[tr.flight_id == 1]
+    t = np.intersect1d(a.t.round(6), b.t.round(6))
+    pa = a.set_index(a.t.round(6)).loc[t, ["x", "y"]].to_numpy()
+    pb = b.set_index(b.t.round(6)).loc[t, ["x", "y"]].to_numpy()
+    assert np.hypot(*(pa - pb).T).min() >= 500.0
+    assert (r.flights.actual_length > r.flights.ideal_length).all()  # they did deviate
