@@ -176,13 +176,35 @@ def test_throttle_bars_are_the_per_segment_means(run) -> None:
     assert _bars(ax, "forward motor")[0] == 0.0
 
 
+def _max_distance_to_polyline(points: np.ndarray, line: np.ndarray) -> float:
+    a, b = line[:-1], line[1:]
+    ab = b - a
+    u = np.clip(np.einsum("pkj,kj->pk", points[:, None] - a, ab) / np.einsum("kj,kj->k", ab, ab),
+                0, 1)
+    d = np.linalg.norm(points[:, None] - (a + u[..., None] * ab), axis=2)
+    return float(d.min(axis=1).max())
+
+
+def test_airspace_map_caps_points_for_huge_runs(run, monkeypatch) -> None:
+    monkeypatch.setattr(F, "MAP_POINTS", 10)
+    tr = run.trajectories.copy()
+    tr["vx"] += np.arange(len(tr)) * 1e-3  # nothing to thin
+    big = F.RunTables(run_dir=run.run_dir, trajectories=tr, scenario_text=run.scenario_text)
+    tracks = [c for c in F.airspace_map(big, U).axes[0].collections
+              if isinstance(c, LineCollection)][0]
+    assert sum(len(s) for s in tracks.get_segments()) <= 3 * tr["flight_id"].nunique()
+
+
 def test_airspace_map_draws_every_track_and_marks_the_crossing(run) -> None:
     ax = F.airspace_map(run, U).axes[0]
     tracks = [c for c in ax.collections if isinstance(c, LineCollection)][0]
     segs = tracks.get_segments()
     tr = run.trajectories.sort_values(["flight_id", "t"])
     assert len(segs) == tr["flight_id"].nunique()
-    assert np.allclose(np.concatenate(segs), tr[["x", "y"]].to_numpy() / 1000)
+    for seg, (_, g) in zip(segs, tr.groupby("flight_id"), strict=True):
+        xy = g[["x", "y"]].to_numpy() / 1000
+        assert np.allclose(seg[0], xy[0]) and np.allclose(seg[-1], xy[-1])
+        assert _max_distance_to_polyline(xy, seg) < 1e-6  # thinned without loss
     los = _gid(ax, "los-points").get_offsets()
     assert len(los) == len(run.los_events)
     # flights 0 and 1 cross the centre of the square at the same moment

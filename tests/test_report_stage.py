@@ -112,6 +112,16 @@ def test_profiles_are_downsampled_but_keep_segment_boundaries(tables: dict[str, 
         assert len(prof["t"]) >= 2 * m["seq"].nunique()
 
 
+def test_profile_budget_caps_the_embedded_samples(tables: dict[str, Path], monkeypatch) -> None:
+    import uamsim.report.html as H
+
+    monkeypatch.setattr(H, "PROFILE_BUDGET", 70)
+    profiles = profile_data(load_run(tables["full"]), DisplayUnits(), points=240)
+    assert len(profiles) == 7
+    assert all(len(p["t"]) <= 11 for p in profiles.values())  # 70 // 7 = 10 points (+ last)
+    assert all(len(p["spans"]) == 10 for p in profiles.values())  # spans still complete
+
+
 def test_replay_data_decodes_to_the_trajectories(built: Path) -> None:
     run = load_run(built)
     d = replay_data(run, DisplayUnits())

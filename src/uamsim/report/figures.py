@@ -40,6 +40,8 @@ RC = {
 FEASIBLE_COLOR, INFEASIBLE_COLOR, FAIL_SHADE = "#1f77b4", "#d62728", "#d62728"
 #: profile lines drawn with at most this many points per mission (statistics use all samples)
 PROFILE_POINTS = 600
+#: map tracks: samples kept after the lossless thinning (beyond it, flights are decimated)
+MAP_POINTS = 200_000
 
 
 def _figure(w: float = 6.5, h: float = 3.6) -> Figure:
@@ -268,6 +270,11 @@ def vertiports(run: RunTables) -> list[dict]:
 def airspace_map(run: RunTables, u: DisplayUnits) -> Figure:
     """The airspace from above: every flight track, losses of separation and vertiports marked."""
     tr = run.trajectories.sort_values(["flight_id", "t"], kind="stable")
+    fid = tr["flight_id"].to_numpy()
+    tr = tr[stats.thin_mask(fid, tr["vx"].to_numpy(float), tr["vy"].to_numpy(float))]
+    if len(tr) > MAP_POINTS:  # a lossy cap only for very large runs
+        n = tr["flight_id"].nunique()
+        tr = tr[stats.downsample_mask(tr["flight_id"].to_numpy(), None, max(2, MAP_POINTS // n))]
     fig = _figure(5.6, 5.2)
     ax = fig.subplots()
     x, y = u.dist(tr["x"]), u.dist(tr["y"])

@@ -24,6 +24,8 @@ from uamsim.report.tables import RunTables
 
 #: timeseries points per mission embedded for the profile plots (statistics use all samples)
 PROFILE_POINTS = 240
+#: cap on embedded profile samples over all missions (7 series each; keeps the page < ~20 MB)
+PROFILE_BUDGET = 300_000
 
 
 def asset(name: str) -> str:
@@ -200,7 +202,11 @@ def profile_data(run: RunTables, u: DisplayUnits, points: int = PROFILE_POINTS) 
     else:
         return {}
     mid = ts["mission_id"].to_numpy()
-    ts = ts[stats.downsample_mask(mid, ts["seq"].to_numpy(), points)]
+    n = len(np.unique(mid))
+    if n * points <= PROFILE_BUDGET:
+        ts = ts[stats.downsample_mask(mid, ts["seq"].to_numpy(), points)]
+    else:  # many missions: fewer points each, segment boundaries not forced (spans are separate)
+        ts = ts[stats.downsample_mask(mid, None, max(8, PROFILE_BUDGET // n))]
     mid = ts["mission_id"].to_numpy()
     if run.segments is not None:
         t0s = run.segments.groupby("mission_id")["t_start"].min()

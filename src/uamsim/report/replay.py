@@ -19,29 +19,11 @@ import pandas as pd
 
 from uamsim.report.display import DisplayUnits, segment_label
 from uamsim.report.html import asset, esc, fill, json_script
-from uamsim.report.stats import downsample_mask
+from uamsim.report.stats import downsample_mask, thin_mask
 from uamsim.report.tables import RunTables
 
 #: cap on embedded trajectory samples (8 bytes each before base64)
 MAX_SAMPLES = 1_500_000
-
-
-def thin_mask(fid: np.ndarray, vx: np.ndarray, vy: np.ndarray, tol: float = 1e-6) -> np.ndarray:
-    """Samples to keep: each flight's first and last, and every sample whose velocity changed.
-
-    ``fid`` must be grouped (sorted by flight, then time).
-    """
-    n = len(fid)
-    keep = np.ones(n, dtype=bool)
-    if n < 3:
-        return keep
-    same_flight = fid[1:] == fid[:-1]
-    same_v = (np.abs(vx[1:] - vx[:-1]) <= tol) & (np.abs(vy[1:] - vy[:-1]) <= tol)
-    drop = np.zeros(n, dtype=bool)
-    drop[1:] = same_flight & same_v
-    last = np.ones(n, dtype=bool)
-    last[:-1] = ~same_flight
-    return keep & ~(drop & ~last)
 
 
 def _b64(a: np.ndarray) -> str:

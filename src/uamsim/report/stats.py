@@ -237,3 +237,21 @@ def positions_at(trajectories: pd.DataFrame, flight_ids: np.ndarray,
     x = tr["x"].to_numpy(float)[k] + tr["vx"].to_numpy(float)[k] * dt
     y = tr["y"].to_numpy(float)[k] + tr["vy"].to_numpy(float)[k] * dt
     return x, y
+
+
+def thin_mask(fid: np.ndarray, vx: np.ndarray, vy: np.ndarray, tol: float = 1e-6) -> np.ndarray:
+    """Samples to keep: each flight's first and last, and every sample whose velocity changed.
+
+    ``fid`` must be grouped (sorted by flight, then time).
+    """
+    n = len(fid)
+    keep = np.ones(n, dtype=bool)
+    if n < 3:
+        return keep
+    same_flight = fid[1:] == fid[:-1]
+    same_v = (np.abs(vx[1:] - vx[:-1]) <= tol) & (np.abs(vy[1:] - vy[:-1]) <= tol)
+    drop = np.zeros(n, dtype=bool)
+    drop[1:] = same_flight & same_v
+    last = np.ones(n, dtype=bool)
+    last[:-1] = ~same_flight
+    return keep & ~(drop & ~last)
