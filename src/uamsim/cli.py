@@ -257,6 +257,33 @@ def report(run_dir: Annotated[Path, typer.Argument(help="Run directory (any stag
     console.print(summary["report"]["path"], markup=False, highlight=False, soft_wrap=True)
 
 
+VaryOpt = Annotated[list[str] | None, typer.Option(
+    "--vary", help="PATH=V1,V2,... scenario values to compare (repeatable; all combinations).")]
+SeedsOpt = Annotated[int, typer.Option("--seeds", min=1, help="Seeds per combination "
+                                       "(the scenario's seed, +1, ...).")]
+TrafficOnlyOpt = Annotated[bool, typer.Option(
+    "--traffic-only", help="Run only the traffic stage (no feasible-mission column).")]
+
+
+@app.command()
+@guarded
+def compare(scenario: ScenarioArg = None, vary: VaryOpt = None, seeds: SeedsOpt = 1,
+            out: OutOpt = None, seed: SeedOpt = None, traffic_only: TrafficOnlyOpt = False) -> None:
+    """Compare UTM alternatives side by side on identical demand (same seeds, same flights).
+
+    Example: uamsim compare paper --vary traffic.avoidance=mvp,orca,straight
+    --vary traffic.access=free,strategic --seeds 5
+    """
+    from uamsim.compare import compare as run_compare
+    from uamsim.compare import parse_vary
+
+    sc = _scenario(scenario, seed)
+    varies = parse_vary(vary or [])
+    out = out if out is not None else Path("runs") / f"compare-{sc.name}-seed{sc.seed}"
+    stages = ["traffic"] if traffic_only else None
+    run_compare(sc, varies, [sc.seed + i for i in range(seeds)], out, stages, console=console)
+
+
 def main() -> None:
     """Entry point of the ``uamsim`` script."""
     app()

@@ -1,0 +1,85 @@
+"""uamsim compare: combinations on identical demand, table written and printed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+from conftest import make_scenario
+from typer.testing import CliRunner
+
+from uamsim import pipeline
+from uamsim.cli import app
+from uamsim.compare import compare, parse_vary
+
+VARY = ["traffic.avoidance=mvp,straight", "traffic.access=free,strategic"]
+
+
+def tiny(**traffic):
+    return make_scenario(name="tiny", seed=5, airspace={"width": "15 km"},
+                         traffic={"level": {"n_agents": 10, "ramp_time": 300},
+                                  "stop": {"valid_flights": 12}, **traffic})
+
+
+def test_parse_vary_reads_toml_scalars():
+    got = parse_vary(["traffic.avoidance=mvp,orca", "traffic.min_separation=400,500 m",
+                      "traffic.strategic.reactive=true,false"])
+    assert got == [("traffic.avoidance", ["mvp", "orca"]),
+                   ("traffic.min_separation", [400, "500 m"]),
+                   ("traffic.strategic.reactive", [True, False])]
+
+
+def test_compare_runs_every_combination_on_the_same_flights(tmp_path):
+    table = compare(tiny(), parse_vary(VARY), [5], tmp_path, stages=["traffic"])
+    assert len(table) == 4
+    assert list(table[["avoidance", "access"]].itertuples(index=False, name=None)) == [
+        ("mvp", "free"), ("mvp", "strategic"), ("straight", "free"), ("straight", "strategic")]
+    for name in ["compare.parquet", "compare.csv", "compare.md", "compare_runs.parquet"]:
+        assert (tmp_path / name).is_file()
+    runs = pd.read_parquet(tmp_path / "compare_runs.parquet")
+    flights = [pd.read_parquet(f"{d}/flights.parquet").sort_values("flight_id")
+               for d in runs.run_dir]
+    n = min(len(f) for f in flights)
+    cols = ["origin_x", "origin_y", "destination_x", "destination_y"]
+    for f in flights[1:]:  # identical flight list, flight by flight
+        np.testing.assert_array_equal(f[cols].to_numpy()[:n], flights[0][cols].to_numpy()[:n])
+    by = table.set_index(["avoidance", "access"])
+    assert by.loc[("straight", "free"), "los_per_flight_hour"] > 0
+    assert by.loc[("mvp", "strategic"), "los_per_flight_hour"] == 0
+    assert by.loc[("straight", "strategic"), "los_per_flight_hour"] == 0
+    assert np.isnan(by.loc[("mvp", "free"), "planning_time_mean"])
+    assert by.loc[("mvp", "strategic"), "planning_time_mean"] > 0
+    md = (tmp_path / "compare.md").read_text()
+    assert "| straight | strategic |" in md and "Same flight list in every combination: yes" in md
+
+
+def test_several_seeds_give_mean_and_std(tmp_path):
+    table = compare(tiny(), parse_vary(["traffic.avoidance=straight"]), [5, 6], tmp_path,
+                    stages=["traffic"])
+    runs = pd.read_parquet(tmp_path / "compare_runs.parquet")
+    assert runs.seed.tolist() == [5, 6]
+    assert table.los_per_flight_hour[0] == pytest.approx(runs.los_per_flight_hour.mean())
+    assert table.los_per_flight_hour_std[0] == pytest.approx(runs.los_per_flight_hour.std())
+
+
+@pytest.mark.skipif("evaluation" not in pipeline.ALL_STAGES, reason="no vehicle stages")
+def test_feasible_missions_with_the_vehicle_stages(tmp_path):
+    table = compare(tiny(), parse_vary(["traffic.access=free,strategic"]), [5], tmp_path)
+    assert (table.feasible_missions >= 0).all()
+    runs = pd.read_parquet(tmp_path / "compare_runs.parquet")
+    for d, feasible in zip(runs.run_dir, runs.feasible_missions, strict=True):
+        assert pd.read_parquet(f"{d}/mission_results.parquet").feasible.sum() == feasible
+
+
+@pytest.mark.parametrize("args, problem", [
+    (["--vary", "traffic.avoidance"], "PATH=VALUE"),
+    (["--vary", "traffic.avoidance=mvp,warp"], "unknown avoidance"),
+    (["--vary", "traffic.nothing=1"], "unknown field"),
+    ([], "at least one"),
+])
+def test_bad_vary_is_one_line_and_writes_nothing(tmp_path, args, problem):
+    out = tmp_path / "cmp"
+    res = CliRunner().invoke(app, ["compare", "paper", "-o", str(out), *args])
+    assert res.exit_code == 2
+    assert problem in res.output
+    assert not out.exists()
