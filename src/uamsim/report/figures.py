@@ -324,13 +324,19 @@ def traffic_over_time(run: RunTables, u: DisplayUnits) -> Figure:
     if run.los_events is not None and len(run.los_events):
         ts = np.sort(run.los_events["t_start"].to_numpy(float))
         ax2 = ax.twinx()
-        ax2.plot(ts / 3600.0, np.arange(1, len(ts) + 1), color=INFEASIBLE_COLOR, lw=1.0,
-                 label="losses of separation (cumulative)", gid="los-cumulative")
+        ax2.step(np.concatenate([[t[0] / 3600.0], ts / 3600.0, [t[-1] / 3600.0]]),
+                 np.concatenate([[0], np.arange(1, len(ts) + 1), [len(ts)]]), where="post",
+                 color=INFEASIBLE_COLOR, lw=1.0, label="losses of separation (cumulative)",
+                 gid="los-cumulative")
         ax2.set_ylabel("Losses of separation (cumulative)")
+        ax2.set_ylim(bottom=0)
+        ax2.yaxis.set_major_locator(MaxNLocator(integer=True))
         ax2.spines["right"].set_visible(True)
-        h1, l1 = ax.get_legend_handles_labels()
-        h2, l2 = ax2.get_legend_handles_labels()
-        ax.legend(h1 + h2, l1 + l2, loc="upper left")
+    h, labels = [], []
+    for a in fig.axes:
+        hh, ll = a.get_legend_handles_labels()
+        h, labels = h + hh, labels + ll
+    ax.legend(h, labels, loc="lower center", bbox_to_anchor=(0.5, 1.0), ncol=2, frameon=False)
     return fig
 
 

@@ -54,7 +54,7 @@ def _fmt(v: object) -> str:
     if isinstance(v, bool) or v is None:
         return "n/a" if v is None else ("yes" if v else "no")
     if isinstance(v, int):
-        return f"{v:,d}"
+        return f"{v:d}"
     if isinstance(v, float):
         if v != v:
             return "n/a"
@@ -79,9 +79,11 @@ def summary_section(run: RunTables) -> str:
         return "<p>No summary.json in this run directory.</p>"
     parts, top = [], []
     for key, value in s.items():
+        if key == "report":  # the previous report's own summary: superseded by this page
+            continue
         if isinstance(value, dict):
             rows = [(_humanize(k), v) for k, v in value.items()
-                    if not isinstance(v, dict | list)]
+                    if not isinstance(v, dict | list) and not (key == "timings" and k == "report")]
             if key == "timings":
                 rows = [(k, f"{v:.2f} s" if isinstance(v, int | float) else v) for k, v in rows]
             if rows:
