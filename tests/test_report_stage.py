@@ -20,7 +20,7 @@ from uamsim.errors import InputError
 from uamsim.report import build_report
 from uamsim.report.display import DisplayUnits
 from uamsim.report.figures import FIGURES
-from uamsim.report.html import profile_data
+from uamsim.report.html import profile_data, render_index
 from uamsim.report.replay import replay_data, thin_mask
 from uamsim.report.stats import downsample_mask, positions_at, time_means
 from uamsim.report.tables import load_run
@@ -211,6 +211,24 @@ def test_traffic_only_run_reports_what_is_missing(tables: dict[str, Path],
     assert "lacks the tables of the dilation, evaluation stage(s)" in page
     assert "the evaluation stage has not run" in page
     assert (d / "report" / "replay.html").is_file()
+
+
+def test_dilation_only_run_shows_planned_profiles(tables: dict[str, Path]) -> None:
+    run = load_run(tables["full"])
+    run.timeseries = run.segment_results = run.mission_results = None
+    assert run.missing_stages == ["evaluation"]
+    page = render_index(run, DisplayUnits(), [], "t", replay=False)
+    data = _data(page, "report-data")
+    seg = run.segments
+    rows = data["missions"]["rows"]
+    assert [r[0] for r in rows] == sorted(seg["mission_id"].unique().tolist())
+    ranges = seg.groupby("mission_id")["distance"].sum().sort_index() / 1000
+    assert np.allclose([r[1] for r in rows], ranges, atol=1e-3)
+    assert {r[5] for r in rows} == {"not evaluated"}
+    prof = data["profiles"][str(rows[0][0])]
+    assert "alt" in prof and "c" not in prof
+    assert max(prof["alt"]) == pytest.approx(1500, abs=0.1)  # Table 4 cruise altitude, ft
+    assert "planned profile" in prof["title"]
 
 
 def test_rebuilding_replaces_the_old_report(tables: dict[str, Path], tmp_path: Path) -> None:
