@@ -37,19 +37,16 @@ def _recorded(out: Path) -> int:
     if not db.is_file():
         return 0
     try:
-        con = connect(db, wait=5.0)
+        with connect(db, wait=5.0) as con:
+            names = {r[0] for r in con.execute("SHOW TABLES").fetchall()}
+            return con.execute("SELECT count(*) FROM runs").fetchone()[0] if "runs" in names \
+                else 0
     except Exception:
         return 0
-    try:
-        names = {r[0] for r in con.execute("SHOW TABLES").fetchall()}
-        return con.execute("SELECT count(*) FROM runs").fetchone()[0] if "runs" in names else 0
-    finally:
-        con.close()
 
 
 def _assert_unique(out: Path) -> None:
-    con = connect(out / "results.duckdb")
-    try:
+    with connect(out / "results.duckdb") as con:
         names = {r[0] for r in con.execute("SHOW TABLES").fetchall()}
         for table, key in [("runs", "run_hash"), ("traffic_metrics", "run_hash"),
                            ("flights_summary", "run_hash, flight_id")]:
@@ -57,8 +54,6 @@ def _assert_unique(out: Path) -> None:
                 continue
             n, d = con.execute(f"SELECT count(*), count(DISTINCT ({key})) FROM {table}").fetchone()
             assert n == d, f"duplicated rows in {table}"
-    finally:
-        con.close()
 
 
 @pytest.fixture(scope="module")
@@ -84,7 +79,7 @@ def test_sigkill_mid_way_then_resume(reference, tmp_path):
     while _recorded(out) < 3:
         assert proc.poll() is None, "the sweep ended before it could be killed"
         assert time.monotonic() < deadline
-        time.sleep(0.05)
+        time.sleep(0.3)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     assert proc.returncode == -signal.SIGKILL
@@ -124,7 +119,7 @@ def test_ctrl_c_finishes_runs_in_progress_then_resume(reference, tmp_path):
     deadline = time.monotonic() + 120
     while _recorded(out) < 2:
         assert proc.poll() is None and time.monotonic() < deadline
-        time.sleep(0.05)
+        time.sleep(0.3)
     os.kill(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode != 0

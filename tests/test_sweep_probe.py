@@ -7,12 +7,15 @@ a run that fails inside a stage after passing validation.
 
 from __future__ import annotations
 
-import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import duckdb
 import pandas as pd
+
+from uamsim.sweep.store import ResultsStore
 
 PROBE_FAIL_AGENTS = 4
 #: columns that legitimately differ between two executions of the same run
@@ -51,16 +54,11 @@ def write_sweep(folder: Path, body: str, *, valid_flights: int = 5) -> Path:
     return path
 
 
-def connect(db: Path, wait: float = 30.0) -> duckdb.DuckDBPyConnection:
-    """A read-only connection, waiting while the coordinator writes."""
-    deadline = time.monotonic() + wait
-    while True:
-        try:
-            return duckdb.connect(str(db), read_only=True)
-        except duckdb.Error:
-            if time.monotonic() > deadline:
-                raise
-            time.sleep(0.02)
+@contextmanager
+def connect(db: Path, wait: float = 30.0) -> Iterator[duckdb.DuckDBPyConnection]:
+    """A read-only connection, asking a running coordinator to let go of the file."""
+    with ResultsStore(Path(db)).reading(wait=wait) as con:
+        yield con
 
 
 ORDER = {"runs": ["run_hash"], "traffic_metrics": ["run_hash"],
@@ -71,8 +69,7 @@ ORDER = {"runs": ["run_hash"], "traffic_metrics": ["run_hash"],
 
 def tables_of(sweep_dir: Path) -> dict[str, pd.DataFrame]:
     """Every table of a sweep's store, volatile columns dropped, rows in a canonical order."""
-    con = connect(Path(sweep_dir) / "results.duckdb")
-    try:
+    with connect(Path(sweep_dir) / "results.duckdb") as con:
         names = [r[0] for r in con.execute("SHOW TABLES").fetchall()]
         out = {}
         for name in names:
@@ -81,8 +78,6 @@ def tables_of(sweep_dir: Path) -> dict[str, pd.DataFrame]:
             df = df[sorted(df.columns)]
             out[name] = df.sort_values(ORDER.get(name, list(df.columns))).reset_index(drop=True)
         return out
-    finally:
-        con.close()
 
 
 def assert_same_tables(a: dict[str, pd.DataFrame], b: dict[str, pd.DataFrame]) -> None:

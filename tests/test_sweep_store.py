@@ -42,10 +42,12 @@ def test_record_then_rerecord_replaces(tmp_path):
     st.record([_row(_result("a", metrics={"los_count": 1}, flights=3), 5),
                _row(_result("b", "failed"), 6)], types)
     assert st.statuses() == {"a": "done", "b": "failed"}
+    st.release()
     # b re-run successfully, a recorded again: still one row each, a's old flights replaced
     st2 = ResultsStore(db)
     st2.record([_row(_result("a", metrics={"los_count": 2}, flights=2), 5),
                 _row(_result("b", metrics={"los_count": 0}, flights=1), 6)], types)
+    st2.release()
     assert _count(db, "SELECT run_hash, status FROM runs ORDER BY 1") == [("a", "done"),
                                                                          ("b", "done")]
     assert _count(db, "SELECT run_hash, count(*) FROM flights_summary GROUP BY 1 ORDER BY 1") \
@@ -59,11 +61,13 @@ def test_missing_tables_are_tolerated_and_columns_grow(tmp_path):
     db = tmp_path / "results.duckdb"
     st = ResultsStore(db)
     st.record([_row(_result("a", metrics={"los_count": 1}), 5)], {"n_agents": pa.int64()})
+    st.release()
     tables = {r[0] for r in _count(db, "SHOW TABLES")}
     assert tables == {"runs", "traffic_metrics"}  # no flights, no evaluation: no such tables
     # a later run brings a new metric, a float where ints were, and mission results
     st.record([_row(_result("b", metrics={"los_count": 2.5, "nmac_count": 1}, missions=True),
                     6)], {"n_agents": pa.int64()})
+    st.release()
     assert _count(db, "SELECT run_hash, los_count, nmac_count FROM traffic_metrics ORDER BY 1") \
         == [("a", 1.0, None), ("b", 2.5, 1)]
     assert _count(db, "SELECT avg(feasible::INT) FROM mission_results") == [(0.5,)]
@@ -85,11 +89,13 @@ def test_a_failing_batch_leaves_nothing(tmp_path, monkeypatch):
     with pytest.raises(RuntimeError):
         st.record([_row(_result("a", flights=5), 5), _row(_result("c", flights=4), 7)],
                   {"n_agents": pa.int64()})
+    st.release()
     # the old record of "a" is intact (its delete was rolled back), "c" is absent
     assert _count(db, "SELECT run_hash FROM runs") == [("a",)]
     assert _count(db, "SELECT count(*) FROM flights_summary") == [(2,)]
     monkeypatch.setattr(store_mod, "_insert", real)
     st.record([_row(_result("c", flights=4), 7)], {"n_agents": pa.int64()})
+    st.release()
     assert _count(db, "SELECT count(*) FROM flights_summary") == [(6,)]
 
 
@@ -104,3 +110,28 @@ def test_arrow_type():
 def test_statuses_of_missing_store(tmp_path):
     assert ResultsStore(tmp_path / "none.duckdb").statuses() == {}
     assert not (tmp_path / "none.duckdb").exists()
+
+
+def test_widening_after_a_delete_in_the_same_transaction(tmp_path):
+    """Re-recording a run whose new metrics widen a column: delete + ALTER + insert at once."""
+    db = tmp_path / "results.duckdb"
+    st = ResultsStore(db)
+    st.record([_row(_result("a", metrics={"los_count": 1}), 5)], {"n_agents": pa.int64()})
+    st.record([_row(_result("a", metrics={"los_count": 1.5, "new": True}), 5)],
+              {"n_agents": pa.int64()})
+    st.release()
+    assert _count(db, "SELECT run_hash, los_count, new FROM traffic_metrics") == \
+        [("a", 1.5, True)]
+
+
+def test_a_reader_gets_the_file_from_a_holding_writer(tmp_path):
+    db = tmp_path / "results.duckdb"
+    st = ResultsStore(db)
+    st.record([_row(_result("a"), 5)], {"n_agents": pa.int64()})
+    assert st._con is not None and not st.readers_waiting()
+    req = db.with_name(db.name + store_mod.READ_REQUEST + "123")
+    req.touch()
+    assert st.readers_waiting()
+    st.release()
+    req.unlink()
+    assert not st.readers_waiting()

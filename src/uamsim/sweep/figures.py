@@ -64,7 +64,7 @@ def axes_of(con: duckdb.DuckDBPyConnection) -> list[str]:
 def summary_frame(sweep_dir: Path, metric: str) -> tuple[pd.DataFrame, list[str]]:
     """Per run: the axis columns, ``seed`` and ``value`` of ``metric`` (done runs only)."""
     store = open_read_only(sweep_dir)
-    with store.connect(read_only=True) as con:
+    with store.reading() as con:
         tables = _tables(con)
         if "runs" not in tables:
             raise InputError(store.path, None, "no run recorded yet")
@@ -131,7 +131,7 @@ def sweep_figures(sweep_dir: Path, metrics: list[str] | None = None, x: str | No
     sweep_dir = Path(sweep_dir)
     out_dir = Path(out_dir) if out_dir is not None else sweep_dir / "figures"
     store = open_read_only(sweep_dir)
-    with store.connect(read_only=True) as con:
+    with store.reading() as con:
         tables = _tables(con)
     if not metrics:
         present = set(tables.get("traffic_metrics", []))

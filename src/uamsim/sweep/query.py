@@ -14,11 +14,11 @@ from uamsim.errors import InputError
 from uamsim.sweep.store import StoreBusy, open_read_only
 
 
-def query(sweep_dir: Path, sql: str, wait: float = 10.0) -> pd.DataFrame:
+def query(sweep_dir: Path, sql: str, wait: float = 30.0) -> pd.DataFrame:
     """Run one SQL statement on ``SWEEP_DIR/results.duckdb``; a bad query is an InputError."""
     store = open_read_only(sweep_dir)
     try:
-        with store.connect(read_only=True, wait=wait) as con:
+        with store.reading(wait=wait) as con:
             return con.execute(sql).df()
     except StoreBusy:
         raise InputError(store.path, None, "the sweep is writing it right now; "

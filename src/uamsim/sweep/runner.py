@@ -275,8 +275,10 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
         report = _loop(sweep, out_dir, todo, skipped, pool, store, axis_types, console,
                        commit_interval)
     except BaseException:
+        store.release()
         pool.close(wait=False)
         raise
+    store.release()
     pool.close()
     return report
 
@@ -306,9 +308,15 @@ def _loop(sweep: Sweep, out_dir: Path, todo: list[RunSpec], skipped: int,
         nonlocal batch, last_commit, busy
         if not batch:
             return
+        t0 = time.perf_counter()
+        if not final and store.readers_waiting():  # let `uamsim query` in; commit later
+            store.release()
+            busy += time.perf_counter() - t0
+            return
         try:
             busy += store.record(batch, axis_types, wait=300.0 if final else 0.2)
         except StoreBusy:  # a reader holds the file: keep the batch, try again later
+            busy += time.perf_counter() - t0
             return
         for r in batch:
             counts[r["result"]["status"]] += 1

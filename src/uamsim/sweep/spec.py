@@ -30,6 +30,7 @@ import copy
 import hashlib
 import itertools
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -113,9 +114,10 @@ class Sweep:
         return next(r for r in self.runs if r.run_hash == run_hash)
 
 
-def run_hash(sc: Scenario) -> str:
-    """The id of a run: a hash of its resolved scenario TOML."""
-    return hashlib.sha256(sc.to_toml().encode("utf-8")).hexdigest()[:16]
+def run_hash(sc: Scenario | str) -> str:
+    """The id of a run: a hash of its resolved scenario TOML (a scenario or that TOML)."""
+    text = sc if isinstance(sc, str) else sc.to_toml()
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
 
 
 def flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -294,16 +296,17 @@ def load_sweep(path: str | Path, *, check: bool = True) -> Sweep:
                     set_path(data, p, v, file=file, field=fields[p])
                 data["seed"] = seed
                 sc = _validate(data, base_file, file, values, fields)
-                h = run_hash(sc)
+                text = sc.to_toml()
+                h = run_hash(text)
                 if h in seen:
                     duplicates += 1
                     continue
                 seen.add(h)
                 if check:
-                    _check(sc, stages, file, values, checked)
+                    _check(sc, text, stages, file, values, checked)
                 dumped = sc.model_dump(mode="json")
                 params = {p: get_path(dumped, p) for p in varied}
-                runs.append(RunSpec(h, len(runs), sc.seed, params, sc.to_toml()))
+                runs.append(RunSpec(h, len(runs), sc.seed, params, text))
 
     return Sweep(name=spec.name or file.stem, file=file, base_source=base_file, stages=stages,
                  axes=varied, columns=_column_names(varied), runs=runs,
@@ -325,10 +328,10 @@ def _validate(data: dict[str, Any], base_file: Path, file: Path, values: dict[st
         raise InputError(file, None, f"the base scenario with [set] applied: {exc}") from None
 
 
-def _check(sc: Scenario, stages: list[str], file: Path, values: dict[str, Any],
+def _check(sc: Scenario, text: str, stages: list[str], file: Path, values: dict[str, Any],
            checked: set[str]) -> None:
     """Run the stages' checks once per scenario apart from its seed (checks read files only)."""
-    key = sc.model_copy(update={"seed": 0}).to_toml()
+    key = re.sub(r"^seed = \d+\n", "", text, count=1, flags=re.MULTILINE)  # top-level seed
     if key in checked:
         return
     checked.add(key)

@@ -18,10 +18,13 @@ stages that do not exist or did not run simply leave their tables absent.
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +34,7 @@ import pyarrow as pa
 from uamsim.errors import InputError
 
 DB_NAME = "results.duckdb"
+READ_REQUEST = ".read-request."  # + pid: a reader waiting for the file
 DATA_TABLES = ("traffic_metrics", "flights_summary", "mission_results", "segment_results")
 
 _RUNS_FIXED = [
@@ -90,7 +94,9 @@ class ResultsStore:
 
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
-        self._columns: dict[str, dict[str, str]] = {}
+        self._columns: dict[str, _Known] = {}
+        self._con: duckdb.DuckDBPyConnection | None = None
+        self._known: set[str] | None = None  # run hashes that may have rows (None: ask)
 
     @contextmanager
     def connect(self, read_only: bool = False, wait: float = 30.0
@@ -116,10 +122,11 @@ class ResultsStore:
         """run_hash -> status of every recorded run (empty if there is no store yet)."""
         if not self.path.is_file():
             return {}
+        self.release()
         with self.connect(read_only=True) as con:
-            if "runs" not in _tables(con):
-                return {}
-            return dict(con.execute("SELECT run_hash, status FROM runs").fetchall())
+            out = self._statuses(con)
+        self._known = set(out)
+        return out
 
     def init(self, sweep_name: str, columns: dict[str, str]) -> None:
         """Create the store (if new) and record which columns are swept axes."""
@@ -130,6 +137,7 @@ class ResultsStore:
             "column_name": column(list(columns.values()), pa.string()),
             "position": column(list(range(len(columns))), pa.int64()),
         })
+        self.release()
         with self.connect() as con:
             con.begin()
             try:
@@ -146,32 +154,90 @@ class ResultsStore:
         """Record finished runs in one transaction; returns the seconds it took.
 
         Each row: ``result`` (from :func:`~uamsim.sweep.worker.run_one`), ``sweep``, ``seq``,
-        ``seed``, ``params`` (column name -> value), ``stages``, ``run_dir``.
+        ``seed``, ``params`` (column name -> value), ``stages``, ``run_dir``. The writing
+        connection stays open between batches (opening and checkpointing a large file costs
+        far more than a commit); :meth:`release` closes it so that readers can get in.
         """
         t0 = time.perf_counter()
         if not rows:
             return 0.0
         runs = runs_table(rows, axis_types)
         data = data_tables([r["result"] for r in rows])
-        hashes = pa.table({"run_hash": runs.column("run_hash")})
-        with self.connect(wait=wait) as con:
-            con.begin()
-            try:
+        con = self._writer(wait)
+        if self._known is None:
+            self._known = set(self._statuses(con))
+        hashes = runs.column("run_hash").to_pylist()
+        again = [h for h in hashes if h in self._known]  # only these can have rows already
+        con.begin()
+        try:
+            if again:
+                con.register("_hashes", pa.table({"run_hash": pa.array(again, pa.string())}))
                 existing = _tables(con)
-                con.register("_hashes", hashes)
                 for name in ("runs", *DATA_TABLES):
                     if name in existing:
                         con.execute(f'DELETE FROM "{name}" WHERE run_hash IN '
                                     "(SELECT run_hash FROM _hashes)")
-                _insert(con, "runs", runs, self._columns)
-                for name, table in data.items():
-                    _insert(con, name, table, self._columns)
-                con.commit()
-            except BaseException:
-                self._columns.clear()  # the rolled-back DDL may have filled it
+            _insert(con, "runs", runs, self._columns)
+            for name, table in data.items():
+                _insert(con, name, table, self._columns)
+            con.commit()
+        except BaseException:
+            self._columns.clear()  # the rolled-back DDL may have filled it
+            self._known = None
+            with contextlib.suppress(duckdb.Error):
                 con.rollback()
-                raise
+            raise
+        self._known.update(hashes)
         return time.perf_counter() - t0
+
+    def _writer(self, wait: float) -> duckdb.DuckDBPyConnection:
+        if self._con is None:
+            deadline = time.monotonic() + wait
+            while True:
+                try:
+                    self._con = duckdb.connect(str(self.path))
+                    break
+                except duckdb.Error as exc:
+                    if not _is_lock_error(exc):
+                        raise
+                    if time.monotonic() > deadline:
+                        raise StoreBusy(f"{self.path} is held by another process") from None
+                    time.sleep(0.05)
+            self._columns.clear()  # another process may have changed the tables meanwhile
+        return self._con
+
+    @staticmethod
+    def _statuses(con: duckdb.DuckDBPyConnection) -> dict[str, str]:
+        if "runs" not in _tables(con):
+            return {}
+        return dict(con.execute("SELECT run_hash, status FROM runs").fetchall())
+
+    def release(self) -> None:
+        """Close the writing connection (the next :meth:`record` opens it again)."""
+        if self._con is not None:
+            self._con.close()
+            self._con = None
+
+    def readers_waiting(self) -> bool:
+        """A reader (``uamsim query``) has asked for the file in the last minute."""
+        now = time.time()
+        for req in self.path.parent.glob(self.path.name + READ_REQUEST + "*"):
+            with contextlib.suppress(OSError):
+                if now - req.stat().st_mtime < 60.0:  # an older one was left by a dead reader
+                    return True
+        return False
+
+    @contextmanager
+    def reading(self, wait: float = 30.0) -> Iterator[duckdb.DuckDBPyConnection]:
+        """A read-only connection, asking a running sweep to let go of the file meanwhile."""
+        req = self.path.with_name(f"{self.path.name}{READ_REQUEST}{os.getpid()}")
+        with contextlib.suppress(OSError):  # a read-only folder: no sweep can be writing
+            req.touch()
+        try:
+            with self.connect(read_only=True, wait=wait) as con:
+                yield con
+        finally:
+            req.unlink(missing_ok=True)
 
 
 def runs_table(rows: list[dict[str, Any]], axis_types: dict[str, pa.DataType]) -> pa.Table:
@@ -238,15 +304,24 @@ def _tables(con: duckdb.DuckDBPyConnection) -> set[str]:
     ).fetchall()}
 
 
+@dataclass
+class _Known:
+    """What the writer knows of one table: its columns and the last batch schema it took."""
+
+    columns: dict[str, str]
+    schema: pa.Schema | None = None
+
+
 def _insert(con: duckdb.DuckDBPyConnection, name: str, table: pa.Table,
-            cache: dict[str, dict[str, str]]) -> None:
+            cache: dict[str, _Known]) -> None:
     """Append ``table`` to ``name`` by column name, creating it or adding columns as needed.
 
     A BIGINT column that receives non-integral numbers is widened to DOUBLE.
     """
     con.register("_batch", table)
     try:
-        if name not in cache:
+        known = cache.get(name)
+        if known is None:
             cols = dict(con.execute(
                 "SELECT column_name, data_type FROM information_schema.columns "
                 "WHERE table_schema = 'main' AND table_name = ? ORDER BY ordinal_position",
@@ -254,16 +329,16 @@ def _insert(con: duckdb.DuckDBPyConnection, name: str, table: pa.Table,
             if not cols:
                 con.execute(f'CREATE TABLE "{name}" AS SELECT * FROM _batch LIMIT 0')
                 cols = _batch_types(con)
-            cache[name] = cols
-        known = cache[name]
-        batch = _batch_types(con)
-        for c, typ in batch.items():
-            if c not in known:
-                con.execute(f'ALTER TABLE "{name}" ADD COLUMN "{c}" {typ}')
-                known[c] = typ
-            elif known[c] == "BIGINT" and typ == "DOUBLE":
-                con.execute(f'ALTER TABLE "{name}" ALTER "{c}" TYPE DOUBLE')
-                known[c] = typ
+            known = cache[name] = _Known(cols)
+        if known.schema is None or not known.schema.equals(table.schema):
+            for c, typ in _batch_types(con).items():
+                if c not in known.columns:
+                    con.execute(f'ALTER TABLE "{name}" ADD COLUMN "{c}" {typ}')
+                    known.columns[c] = typ
+                elif known.columns[c] == "BIGINT" and typ == "DOUBLE":
+                    con.execute(f'ALTER TABLE "{name}" ALTER "{c}" TYPE DOUBLE')
+                    known.columns[c] = typ
+            known.schema = table.schema
         con.execute(f'INSERT INTO "{name}" BY NAME SELECT * FROM _batch')
     finally:
         con.unregister("_batch")
