@@ -29,7 +29,8 @@
   var idIndex = {};
   for (f = 0; f < nF; f++) idIndex[ids[f]] = f;
 
-  var S = { t: 0, playing: false, speed: 60, selected: -1, nActive: 0, nLos: 0,
+  var TRAIL = 120;                   // s of track drawn behind each aircraft
+  var S = { t: 0, playing: false, speed: 60, selected: -1, nActive: 0, nLos: 0, trails: true,
             frameMs: [], lastWall: null, dirty: true };
   var canvas = document.getElementById("canvas"), ctx = canvas.getContext("2d");
   var view = { s: 1, ox: 0, oy: 0, w: 0, h: 0, dpr: 1 };
@@ -159,6 +160,32 @@
     }
   }
 
+  function indexAt(f, t) {          // last sample index of flight f with T <= t
+    var lo = off[f], hi = off[f + 1] - 1;
+    if (t <= T[lo]) return lo;
+    while (lo < hi) { var mid = (lo + hi + 1) >> 1; if (T[mid] <= t) lo = mid; else hi = mid - 1; }
+    return lo;
+  }
+
+  function drawTrails() {
+    if (!S.trails) return;
+    ctx.strokeStyle = "rgba(31,119,180,0.28)"; ctx.lineWidth = 1; ctx.beginPath();
+    var back = S.t - TRAIL;
+    for (var f = 0; f < nF; f++) {
+      if (!active[f]) continue;
+      var a = off[f], k0 = indexAt(f, back), k = cursor[f], x, y;
+      if (back <= T[a]) { x = X[a]; y = Y[a]; }
+      else {
+        var dt = T[k0 + 1] - T[k0], u = dt > 0 ? (back - T[k0]) / dt : 0;
+        x = X[k0] + u * (X[k0 + 1] - X[k0]); y = Y[k0] + u * (Y[k0 + 1] - Y[k0]);
+      }
+      ctx.moveTo(toPx(x), toPy(y));
+      for (var j = k0 + 1; j <= k; j++) ctx.lineTo(toPx(X[j]), toPy(Y[j]));
+      ctx.lineTo(toPx(px[f]), toPy(py[f]));
+    }
+    ctx.stroke();
+  }
+
   function drawSelected() {
     var f = S.selected;
     if (f < 0) return;
@@ -208,6 +235,7 @@
     var pairs = update(S.t);
     ctx.setTransform(view.dpr, 0, 0, view.dpr, 0, 0);
     drawBackground();
+    drawTrails();
     drawAircraft(pairs);
     drawSelected();
     S.frameMs.push(performance.now() - t0);
@@ -252,6 +280,9 @@
 
   document.getElementById("play").addEventListener("click", function () { setPlaying(!S.playing); });
   document.getElementById("speed").addEventListener("change", function (e) { S.speed = +e.target.value; });
+  document.getElementById("trails").addEventListener("change", function (e) {
+    S.trails = e.target.checked; S.dirty = true;
+  });
   var slider = document.getElementById("time");
   slider.max = D.duration;
   slider.addEventListener("input", function () { seek(+slider.value); });
