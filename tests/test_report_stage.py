@@ -23,7 +23,7 @@ from uamsim.report.figures import FIGURES
 from uamsim.report.html import profile_data, render_index
 from uamsim.report.replay import replay_data, thin_mask
 from uamsim.report.stats import downsample_mask, positions_at, time_means
-from uamsim.report.tables import load_run
+from uamsim.report.tables import RunTables, load_run
 from uamsim.scenario import load_scenario
 
 
@@ -229,6 +229,29 @@ def test_dilation_only_run_shows_planned_profiles(tables: dict[str, Path]) -> No
     assert "alt" in prof and "c" not in prof
     assert max(prof["alt"]) == pytest.approx(1500, abs=0.1)  # Table 4 cruise altitude, ft
     assert "planned profile" in prof["title"]
+
+
+def _all_infeasible(run: RunTables) -> None:
+    run.mission_results = run.mission_results.assign(feasible=False, first_failed_segment="cruise",
+                                                     reason="stall")
+
+
+def _empty(run: RunTables) -> None:
+    for name in ("flights", "trajectories", "los_events", "segments", "timeseries",
+                 "segment_results", "mission_results"):
+        setattr(run, name, getattr(run, name).iloc[:0])
+
+
+@pytest.mark.parametrize("change", [_all_infeasible, _empty], ids=["all_infeasible", "empty"])
+def test_degenerate_runs_still_render(tables: dict[str, Path], change) -> None:  # noqa: ANN001
+    run = load_run(tables["full"])
+    change(run)
+    for spec in FIGURES:
+        assert spec.func(run, DisplayUnits()).axes
+    page = render_index(run, DisplayUnits(), [], "t", replay=True)
+    data = _data(page, "report-data")
+    assert len(data["missions"]["rows"]) == len(run.mission_results)
+    assert replay_data(run, DisplayUnits())["n_flights"] == run.trajectories["flight_id"].nunique()
 
 
 def test_rebuilding_replaces_the_old_report(tables: dict[str, Path], tmp_path: Path) -> None:

@@ -203,6 +203,8 @@ def profile_data(run: RunTables, u: DisplayUnits, points: int = PROFILE_POINTS) 
         evaluated = False
     else:
         return {}
+    if ts.empty:
+        return {}
     mid = ts["mission_id"].to_numpy()
     n = len(np.unique(mid))
     if n * points <= PROFILE_BUDGET:
