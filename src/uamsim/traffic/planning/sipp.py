@@ -27,6 +27,7 @@ from uamsim.traffic.registry import register
 
 _DIRS = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)]
 _BATCH = 8  # departure times tried per move and round
+HEURISTIC_WEIGHT = 1.2  # weighted A*: far fewer expansions; plans at most 1.2 x the optimum
 
 
 class _Intervals:
@@ -171,8 +172,8 @@ def plan_sipp(req: PlanRequest, index: PlanIndex) -> Plan | None:
             best[key] = arr
             nb = key[0]
             nodes.append((nb, arr, end, ni, tau))
-            f = arr + (0 if nb is None else h(nb))
-            if f <= K:
+            f = arr + (0 if nb is None else HEURISTIC_WEIGHT * h(nb))
+            if arr + (0 if nb is None else h(nb)) <= K:
                 heapq.heappush(heap, (f, -arr, counter, len(nodes) - 1))
                 counter += 1
     return None
