@@ -100,3 +100,16 @@ def test_reactive_on_top_of_plans_runs_mvp():
     assert r.metrics["valid_finished"] >= 15
     fin = r.flights[r.flights.status == "finished"]
     assert np.isfinite(fin.arrival).all()
+
+
+def test_plan_registry_grows_past_its_initial_capacity():
+    from uamsim.traffic.planning.strategic import StrategicAccess
+
+    acc = StrategicAccess(small("decoupled"))
+    ids = np.array([5, 3000])
+    assert acc.has_plan(ids).tolist() == [False, False]
+    start = acc.plan(ids, np.array([[0.0, 0.0], [0.0, 9000.0]]),
+                     np.array([[9000.0, 0.0], [9000.0, 9000.0]]), np.zeros(2, int), 4)
+    assert start.tolist() == [4, 4]
+    assert acc.has_plan(np.array([5, 3000, 4000])).tolist() == [True, True, False]
+    assert acc.departures(ids, 4).tolist() == [True, True]

@@ -106,6 +106,7 @@ class StrategicAccess:
         return out
 
     def has_plan(self, ids: np.ndarray) -> np.ndarray:
+        self._grow(int(ids.max()) + 1 if ids.size else 0)
         return self.start[ids] >= 0
 
     def departures(self, ids: np.ndarray, step: int) -> np.ndarray:
