@@ -4,7 +4,10 @@ A sweep of the packaged paper scenario (density x avoidance x seeds, 200 runs by
 run once with 1 worker and once with 2 workers, each into a fresh directory. Printed: runs per
 minute, the speed-up and parallel efficiency of 2 workers, the coordinator's own time per run
 (submitting, collecting results, DuckDB transactions) and the planning time per run
-(expanding and validating the sweep file). Wall times include the workers' start-up.
+(expanding and validating the sweep file). Wall times include the workers' start-up. The mean
+wall time of one run (measured in the worker) and the load average show how much of a low
+speed-up comes from other processes on the machine: a run that takes longer with 2 workers
+than with 1 was slowed by CPU contention, not by the sweep machinery.
 
     python benchmarks/sweep.py                      # 200 runs, default stages
     python benchmarks/sweep.py --seeds 4 --stages traffic
@@ -19,7 +22,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from uamsim.sweep import load_sweep, run_sweep
+from uamsim.sweep import load_sweep, query, run_sweep
 
 
 def sweep_file(folder: Path, densities: list[int], seeds: int, stages: list[str] | None) -> Path:
@@ -65,12 +68,18 @@ def main() -> None:
               f"stages {', '.join(sweep.stages)}; planning {1000 * plan / n:.1f} ms/run")
         rates = {}
         for w in [int(x) for x in args.workers.split(",")]:
+            load0 = os.getloadavg()[0]
             rep = run_sweep(sweep, Path(tmp) / f"w{w}", workers=w)
             assert rep.done + rep.failed == n, rep
             rates[w] = rep.runs_per_minute
+            runs = query(Path(tmp) / f"w{w}", "SELECT avg(wall_time) AS mean, "
+                         "sum(wall_time) AS total FROM runs")
+            busy = runs["total"].iloc[0] / (rep.wall_time * w)
             print(f"{w} worker{'s' if w > 1 else ' '}: {rep.wall_time:7.1f} s, "
                   f"{rep.runs_per_minute:7.1f} runs/min, coordinator "
-                  f"{1000 * rep.overhead_per_run:.1f} ms/run ({rep.failed} failed)")
+                  f"{1000 * rep.overhead_per_run:.1f} ms/run, mean run "
+                  f"{runs['mean'].iloc[0]:.2f} s, workers busy {100 * busy:.0f}%, "
+                  f"load average {load0:.1f} -> {os.getloadavg()[0]:.1f} ({rep.failed} failed)")
         if 1 in rates and 2 in rates:
             speedup = rates[2] / rates[1]
             print(f"speed-up with 2 workers: {speedup:.2f}x (target >= 1.8x), "

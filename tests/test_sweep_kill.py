@@ -45,6 +45,11 @@ def _recorded(out: Path) -> int:
         return 0
 
 
+def _finished(out: Path) -> int:
+    """Runs finished by the workers (recorded or not): no need to touch the store."""
+    return len(list((out / "runs").glob("*/summary.json")))
+
+
 def _assert_unique(out: Path) -> None:
     with connect(out / "results.duckdb") as con:
         names = {r[0] for r in con.execute("SHOW TABLES").fetchall()}
@@ -76,15 +81,15 @@ def test_sigkill_mid_way_then_resume(reference, tmp_path):
     out = tmp_path / "out"
     proc = _start(f, out)
     deadline = time.monotonic() + 120
-    while _recorded(out) < 3:
+    while _finished(out) < 8:
         assert proc.poll() is None, "the sweep ended before it could be killed"
         assert time.monotonic() < deadline
-        time.sleep(0.3)
+        time.sleep(0.02)
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     assert proc.returncode == -signal.SIGKILL
     before = _recorded(out)
-    assert 3 <= before < TOTAL, "killed too late to test anything"
+    assert 1 <= before < TOTAL, f"killed with {before} runs recorded: nothing to test"
     _assert_unique(out)
     _finish(f, out)
     _assert_unique(out)
@@ -117,15 +122,15 @@ def test_ctrl_c_finishes_runs_in_progress_then_resume(reference, tmp_path):
     out = tmp_path / "out"
     proc = _start(f, out)
     deadline = time.monotonic() + 120
-    while _recorded(out) < 2:
+    while _finished(out) < 4:
         assert proc.poll() is None and time.monotonic() < deadline
-        time.sleep(0.3)
+        time.sleep(0.02)
     os.kill(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode != 0
     printed = (tmp_path / "stdout.txt").read_text()
     assert "interrupted: finishing the" in printed and "stopped:" in printed, printed
-    assert 2 <= _recorded(out) < TOTAL
+    assert 4 <= _recorded(out) < TOTAL  # what had finished, and what was running, recorded
     _assert_unique(out)
     _finish(f, out)
     assert_same_tables(reference, tables_of(out))

@@ -239,8 +239,13 @@ def _progress(console: Console) -> Progress:
 
 def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
               scheduler: str | None = None, console: Console | None = None,
-              retry_failed: bool = False, commit_interval: float = 0.5) -> SweepReport:
-    """Run every run of ``sweep`` not yet recorded in ``out_dir``; returns what it did."""
+              retry_failed: bool = False, commit_interval: float | None = None) -> SweepReport:
+    """Run every run of ``sweep`` not yet recorded in ``out_dir``; returns what it did.
+
+    Finished runs are committed in batches every ``commit_interval`` seconds; by default the
+    interval adapts to 40 x the last commit's duration (0.25 s .. 5 s), which keeps the
+    coordinator's share of the time small whatever the size of the store.
+    """
     console = console or Console(quiet=True)
     out_dir = Path(out_dir)
     if workers is not None and workers < 1:
@@ -285,7 +290,7 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
 
 def _loop(sweep: Sweep, out_dir: Path, todo: list[RunSpec], skipped: int,
           pool: LocalPool | DaskPool, store: ResultsStore, axis_types: dict[str, pa.DataType],
-          console: Console, commit_interval: float) -> SweepReport:
+          console: Console, commit_interval: float | None) -> SweepReport:
     queue: deque[RunSpec] = deque(todo)
     suspects: deque[RunSpec] = deque()  # lost with a dead worker: retried one at a time
     solo: RunSpec | None = None
@@ -295,6 +300,7 @@ def _loop(sweep: Sweep, out_dir: Path, todo: list[RunSpec], skipped: int,
     busy = 0.0
     t_start = time.perf_counter()
     last_commit = t_start
+    interval = commit_interval if commit_interval is not None else 0.25
 
     def row(run: RunSpec, result: dict[str, Any]) -> dict[str, Any]:
         base = {"run_hash": run.run_hash, "worker": None, "started_at": None,
@@ -305,7 +311,7 @@ def _loop(sweep: Sweep, out_dir: Path, todo: list[RunSpec], skipped: int,
                 "stages": sweep.stages, "run_dir": str(out_dir / "runs" / run.run_hash)}
 
     def commit(final: bool = False) -> None:
-        nonlocal batch, last_commit, busy
+        nonlocal batch, last_commit, busy, interval
         if not batch:
             return
         t0 = time.perf_counter()
@@ -314,10 +320,13 @@ def _loop(sweep: Sweep, out_dir: Path, todo: list[RunSpec], skipped: int,
             busy += time.perf_counter() - t0
             return
         try:
-            busy += store.record(batch, axis_types, wait=300.0 if final else 0.2)
+            took = store.record(batch, axis_types, wait=300.0 if final else 0.2)
         except StoreBusy:  # a reader holds the file: keep the batch, try again later
             busy += time.perf_counter() - t0
             return
+        busy += took
+        if commit_interval is None:
+            interval = min(5.0, max(0.25, 40.0 * took))
         for r in batch:
             counts[r["result"]["status"]] += 1
         batch = []
@@ -336,6 +345,8 @@ def _loop(sweep: Sweep, out_dir: Path, todo: list[RunSpec], skipped: int,
         busy += time.perf_counter() - t0
         done = pool.wait(list(inflight), timeout=0.25)
         t0 = time.perf_counter()
+        if store.holding and store.readers_waiting():  # `uamsim query` wants the file
+            store.release()
         lost = False
         for fut in done:
             run = inflight.pop(fut)
@@ -358,7 +369,7 @@ def _loop(sweep: Sweep, out_dir: Path, todo: list[RunSpec], skipped: int,
             solo = None
             pool.restart()
         busy += time.perf_counter() - t0
-        if batch and (not inflight or time.perf_counter() - last_commit >= commit_interval
+        if batch and (not inflight or time.perf_counter() - last_commit >= interval
                       or len(batch) >= 512):
             commit(final=not (queue or suspects or inflight))
 

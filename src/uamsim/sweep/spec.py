@@ -253,7 +253,8 @@ def load_sweep(path: str | Path, *, check: bool = True) -> Sweep:
     order = list(pipeline.STAGE_MODULES)
     stages = sorted(dict.fromkeys(stages), key=order.index)
 
-    base_file = resolve("scenarios", spec.base, base=file.parent, file=file, field="base")
+    base_file = resolve("scenarios", spec.base, base=file.parent, file=file,
+                        field="base").resolve()  # absolute: workers may run elsewhere
     base = read_toml(base_file)
     scenario_from_dict(copy.deepcopy(base), source=base_file)  # the base itself must be valid
 

@@ -212,6 +212,11 @@ class ResultsStore:
             return {}
         return dict(con.execute("SELECT run_hash, status FROM runs").fetchall())
 
+    @property
+    def holding(self) -> bool:
+        """This process has the file open for writing."""
+        return self._con is not None
+
     def release(self) -> None:
         """Close the writing connection (the next :meth:`record` opens it again)."""
         if self._con is not None:
