@@ -36,7 +36,7 @@ class _Intervals:
     def __init__(self, index: PlanIndex, origin: np.ndarray, g: float, k0: int, K: int,
                  dt: float) -> None:
         self.index, self.origin, self.g, self.k0, self.K, self.dt = index, origin, g, k0, K, dt
-        self.cache: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
+        self.cache: dict[tuple[int, int], list[tuple[int, int]]] = {}  # [(first, last)]
 
     def pos(self, cell: tuple[int, int]) -> np.ndarray:
         return self.origin + self.g * np.array(cell, dtype=float)
@@ -52,14 +52,15 @@ class _Intervals:
             idx = self.index
             hit = min_distance(xy[q] - idx.p0[s], -idx.v[s], self.dt) < idx.R
             unsafe[q[hit], idx.k[s[hit]] - self.k0] = True
-        for n, c in enumerate(todo):
-            safe = ~unsafe[n]
-            edges = np.diff(np.concatenate([[0], safe.astype(np.int8), [0]]))
-            self.cache[c] = (np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1)
-
-    def get(self, cell: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
-        self.ensure([cell])
-        return self.cache[cell]
+        pad = np.zeros((len(todo), self.K + 3), dtype=np.int8)
+        pad[:, 1:-1] = ~unsafe
+        edges = np.diff(pad, axis=1)  # +1: a safe run starts, -1: it ended the step before
+        rs, cs = np.nonzero(edges == 1)
+        _, ce = np.nonzero(edges == -1)  # same rows, same order (one end per start)
+        runs: list[list[tuple[int, int]]] = [[] for _ in todo]
+        for r, a, b in zip(rs.tolist(), cs.tolist(), (ce - 1).tolist(), strict=True):
+            runs[r].append((a, b))
+        self.cache.update(zip(todo, runs, strict=True))
 
 
 def _first_free(index: PlanIndex, k0: int, dt: float, x_from: np.ndarray, w: np.ndarray,
@@ -115,6 +116,9 @@ def plan_sipp(req: PlanRequest, index: PlanIndex) -> Plan | None:
     dur_last = math.ceil(last / hop - 1e-9) if last > 1e-9 else 0
     K = req.max_delay + req.max_air + 2 * dur_diag + dur_last
     iv = _Intervals(index, o, g, req.k0, K, dt)
+    steps = [(a, b, dur_diag if a and b else dur_card,
+              g * np.array([a, b], dtype=float) / ((dur_diag if a and b else dur_card) * dt))
+             for a, b in _DIRS]
 
     def h(cell: tuple[int, int]) -> int:
         dx, dy = abs(cell[0] - goal[0]), abs(cell[1] - goal[1])
@@ -141,22 +145,18 @@ def plan_sipp(req: PlanRequest, index: PlanIndex) -> Plan | None:
             if dur_last == 0:
                 return _plan(nodes, ni, iv, d, req.k0)
             moves.append((None, dur_last, (d - xa) / (dur_last * dt)))
-        nbrs = [(cell[0] + a, cell[1] + b) for a, b in _DIRS]
+        nbrs = [(cell[0] + a, cell[1] + b) for a, b, _, _ in steps]
         iv.ensure(nbrs)
-        for (a, b), nb in zip(_DIRS, nbrs, strict=True):
-            dur = dur_diag if a and b else dur_card
-            moves.append((nb, dur, g * np.array([a, b], dtype=float) / (dur * dt)))
+        moves.extend((nb, dur, w) for nb, (_, _, dur, w) in zip(nbrs, steps, strict=True))
         combos = []  # (target key, velocity, duration, first and last departure step, hold end)
         for nb, dur, w in moves:
             tau_lo, tau_hi = t, min(hold_end + 1, K - dur)
             if nb is None:
                 targets = [(0, tau_lo, tau_hi, 0)]
-            else:
-                starts, ends = iv.cache[nb]
-                sel = (ends >= tau_lo + dur) & (starts <= tau_hi + dur)
-                targets = [(int(i), max(tau_lo, int(starts[i]) - dur),
-                            min(tau_hi, int(ends[i]) - dur), int(ends[i]))
-                           for i in np.flatnonzero(sel)]
+            else:  # safe intervals of the target reachable from this one
+                targets = [(i, max(tau_lo, a - dur), min(tau_hi, b - dur), b)
+                           for i, (a, b) in enumerate(iv.cache[nb])
+                           if b >= tau_lo + dur and a <= tau_hi + dur]
             for ii, lo, hi, end in targets:
                 if lo <= hi and best.get((nb, ii), K + 1) > lo + dur:
                     combos.append(((nb, ii), w, dur, lo, hi, end))
