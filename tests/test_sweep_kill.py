@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 from test_sweep_probe import assert_same_tables, connect, tables_of, write_sweep
 
-from uamsim.sweep import load_sweep, run_sweep
+from uamsim.sweep import load_sweep, query, run_sweep
 
 pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 
@@ -125,6 +125,11 @@ def test_ctrl_c_finishes_runs_in_progress_then_resume(reference, tmp_path):
     while _finished(out) < 4:
         assert proc.poll() is None and time.monotonic() < deadline
         time.sleep(0.02)
+    # a reader gets in while the coordinator is running (it lets go of the file on request)
+    t0 = time.monotonic()
+    assert query(out, "SELECT count(*) AS n FROM sweep_axes")["n"].iloc[0] == 2
+    assert time.monotonic() - t0 < 10
+    assert proc.poll() is None
     os.kill(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode != 0

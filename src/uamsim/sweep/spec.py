@@ -47,7 +47,7 @@ _RANGE_KEYS = {"start", "stop", "step", "num"}
 #: columns of the runs table an axis column may not take
 RESERVED_COLUMNS = {
     "run_hash", "sweep", "seq", "seed", "params", "status", "error", "stages", "worker",
-    "started_at", "finished_at", "wall_time", "timings", "summary", "run_dir",
+    "started_at", "finished_at", "wall_time", "timings", "summary", "run_dir", "uamsim_version",
 }
 
 

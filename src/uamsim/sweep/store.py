@@ -4,7 +4,8 @@ Tables (every one carries ``run_hash``):
 
 - ``runs``: one row per finished run (``status`` done | failed): its swept values (one column
   per axis), ``seed``, ``params`` (JSON), ``error``, stage ``timings`` (JSON), ``summary``
-  (the run's summary.json as JSON), worker, start/finish times (UTC) and wall time.
+  (the run's summary.json as JSON), worker, start/finish times (UTC), wall time and the
+  uamsim version of the worker.
 - ``traffic_metrics``: one row per run, the traffic stage's metrics (``summary["traffic"]``).
 - ``flights_summary``: one row per flight (the run's flights table).
 - ``mission_results``, ``segment_results``: the evaluation's tables, when that stage ran.
@@ -46,7 +47,7 @@ _RUNS_TAIL = [
     ("stages", pa.string()), ("worker", pa.string()),
     ("started_at", pa.timestamp("us")), ("finished_at", pa.timestamp("us")),
     ("wall_time", pa.float64()), ("timings", pa.string()), ("summary", pa.string()),
-    ("run_dir", pa.string()),
+    ("run_dir", pa.string()), ("uamsim_version", pa.string()),
 ]
 
 
@@ -268,6 +269,7 @@ def runs_table(rows: list[dict[str, Any]], axis_types: dict[str, pa.DataType]) -
         "timings": [json.dumps(x.get("timings") or {}) for x in res],
         "summary": [json.dumps(x.get("summary") or {}, allow_nan=True) for x in res],
         "run_dir": [r["run_dir"] for r in rows],
+        "uamsim_version": [x.get("uamsim_version") for x in res],
     }
     for name, typ in _RUNS_TAIL:
         cols[name] = pa.array(tail[name], type=typ)

@@ -47,9 +47,12 @@ def make_task(run: Any, sweep: Any, run_dir: Path) -> dict[str, Any]:
 
 def run_one(task: dict[str, Any]) -> dict[str, Any]:
     """Run one scenario of a sweep; returns its status, timings, summary and small tables."""
+    from uamsim import __version__
+
     started = time.time()
     t0 = time.perf_counter()
     out: dict[str, Any] = {
+        "uamsim_version": __version__,
         "run_hash": task["run_hash"], "status": "done", "error": "",
         "worker": f"{socket.gethostname()}:{os.getpid()}", "started_at": started,
         "timings": {}, "summary": {}, "traffic_metrics": None, "tables": {},
