@@ -2,11 +2,13 @@
 
 The probe stage (registered in ``pipeline.STAGE_MODULES`` by the tests that use it, and sent
 to the workers through the task) raises for ``n_agents == PROBE_FAIL_AGENTS``, so a sweep has
-a run that fails inside a stage after passing validation.
+a run that fails inside a stage after passing validation, and kills its worker process for
+``n_agents == PROBE_CRASH_AGENTS``.
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -18,6 +20,7 @@ import pandas as pd
 from uamsim.sweep.store import ResultsStore
 
 PROBE_FAIL_AGENTS = 4
+PROBE_CRASH_AGENTS = 6  # the probe kills its worker process (as an out-of-memory kill would)
 #: columns that legitimately differ between two executions of the same run
 VOLATILE = {"worker", "started_at", "finished_at", "wall_time", "timings", "summary", "run_dir"}
 
@@ -40,6 +43,8 @@ def check(sc: Any) -> None:
 
 def run(sc: Any, run_dir: Path, console: Any) -> dict:
     """Fail for the probe's n_agents value, else report it."""
+    if sc.traffic.level.n_agents == PROBE_CRASH_AGENTS:
+        os._exit(137)
     if sc.traffic.level.n_agents == PROBE_FAIL_AGENTS:
         raise RuntimeError(f"probe: refusing n_agents = {PROBE_FAIL_AGENTS}")
     return {"n_agents": sc.traffic.level.n_agents}

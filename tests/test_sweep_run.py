@@ -8,7 +8,13 @@ import io
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
-from test_sweep_probe import PROBE_FAIL_AGENTS, assert_same_tables, tables_of, write_sweep
+from test_sweep_probe import (
+    PROBE_CRASH_AGENTS,
+    PROBE_FAIL_AGENTS,
+    assert_same_tables,
+    tables_of,
+    write_sweep,
+)
 from typer.testing import CliRunner
 
 from uamsim import pipeline
@@ -92,6 +98,21 @@ def test_failed_run_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch):
     retry = run_sweep(sw, tmp_path / "out", workers=1, retry_failed=True)
     assert (retry.skipped, retry.failed) == (2, 1)
     assert len(query(tmp_path / "out", "SELECT * FROM runs")) == 3
+
+
+def test_a_run_that_kills_its_worker_is_failed_alone(tmp_path, monkeypatch):
+    """The pool breaks for everyone in flight; only the run that breaks it alone fails."""
+    monkeypatch.setitem(pipeline.STAGE_MODULES, "probe", "test_sweep_probe")
+    body = ('stages = ["traffic", "probe"]\nseeds = 2\n[axes]\n'
+            f'"traffic.level.n_agents" = [3, {PROBE_CRASH_AGENTS}, 5, 7]\n')
+    sw = load_sweep(write_sweep(tmp_path, body))
+    report = run_sweep(sw, tmp_path / "out", workers=2)
+    assert (report.done, report.failed) == (6, 2)
+    runs = query(tmp_path / "out", "SELECT n_agents, status, error FROM runs ORDER BY 1, seed")
+    crashed = runs[runs["n_agents"] == PROBE_CRASH_AGENTS]
+    assert (crashed["status"] == "failed").all()
+    assert crashed["error"].str.contains("worker process died").all()
+    assert (runs[runs["n_agents"] != PROBE_CRASH_AGENTS]["status"] == "done").all()
 
 
 def test_resume_after_growing_the_sweep(one_worker, tmp_path):
