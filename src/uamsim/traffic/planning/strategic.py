@@ -96,7 +96,10 @@ class StrategicAccess:
         for n, fid in enumerate(ids.tolist()):
             index = self._index(int(layers[n]))
             t = time.perf_counter()
-            plan = self.planner(self.request(origins[n], destinations[n], k0), index)
+            if np.hypot(*(destinations[n] - origins[n])) < 1e-9:  # nowhere to go: lands at once
+                plan = Plan(start=k0, xy=origins[n][None, :].copy())
+            else:
+                plan = self.planner(self.request(origins[n], destinations[n], k0), index)
             if plan is not None:
                 index.publish(plan, fid)
             self.planning_time[fid] = time.perf_counter() - t
