@@ -61,6 +61,20 @@ def test_strategic_flights_keep_separation(planner):
     assert not free.los_events.empty
 
 
+@pytest.mark.parametrize("planner", ["sipp", "local"])
+def test_flown_plans_follow_the_trajectory_invariant(planner):
+    r = simulate(small(planner))
+    fl = r.flights.set_index("flight_id")
+    for fid, g in r.trajectories.groupby("flight_id"):
+        xy, v, t = g[["x", "y"]].to_numpy(), g[["vx", "vy"]].to_numpy(), g.t.to_numpy()
+        np.testing.assert_allclose(xy[1:], xy[:-1] + v[:-1] * np.diff(t)[:, None], atol=1e-6)
+        dest = fl.loc[fid, ["destination_x", "destination_y"]].to_numpy(float)
+        if fl.loc[fid, "status"] == "finished":
+            assert v[-1] == pytest.approx([0.0, 0.0])
+            assert xy[-1] == pytest.approx(dest)
+            assert t[-1] == pytest.approx(fl.loc[fid, "arrival"])
+
+
 def test_cancelled_flights_are_counted_and_never_fly():
     # three flights ask for the same origin, destination and time; with no ground delay
     # allowed only the first gets a plan, the other two are cancelled
