@@ -74,3 +74,19 @@ def test_unknown_structure_is_an_input_error():
     with pytest.raises(InputError) as err:
         scenario_from_dict({"airspace": {"structure": "tubes"}})
     assert err.value.field == "airspace.structure"
+
+
+def test_strategic_plans_only_against_the_same_layer():
+    # the west-bound flight departs from the east-bound one's destination while it is on the
+    # way: on one shared line, decoupled planning makes it wait until the first has landed;
+    # in separate layers it departs at once
+    west = dict(WEST, departure=0)
+    traffic = {"avoidance": "straight", "access": "strategic", "dt": 10.0}
+    one = simulate(schedule_scenario([EAST, west], traffic=traffic))
+    two = simulate(schedule_scenario([EAST, west], traffic=traffic,
+                                     airspace={"width": 100_000.0, "structure": "layers",
+                                               "layers": TWO}))
+    assert one.flights.actual_departure.tolist()[0] == 0.0
+    assert one.flights.actual_departure.tolist()[1] >= 80_000 / 45.0 - 10.0
+    assert two.flights.actual_departure.tolist() == [0.0, 0.0]
+    assert one.los_events.empty and two.los_events.empty
