@@ -53,10 +53,10 @@ def test_lp_speed_bound_and_several_lines():
     D = np.array([[[0.0, 1.0], [1.0, 0.0]]])
     v = solve_velocities(P, D, np.ones((1, 2), bool), np.array([[3.0, 0.0]]), 3.0)
     assert v[0] == pytest.approx([1.0, 2.0])
-    # infeasible with |v| <= 1: least violation of both lines lies on the disc towards them
+    # infeasible with |v| <= 1 (y >= 2 is out of reach): the least-violation program keeps
+    # x <= 1 and gets as close to y >= 2 as the disc allows: (0, 1), violating it by 1
     v = solve_velocities(P, D, np.ones((1, 2), bool), np.array([[3.0, 0.0]]), 1.0)
-    assert np.hypot(*v[0]) == pytest.approx(1.0)
-    assert v[0, 1] > 0.0
+    assert v[0] == pytest.approx([0.0, 1.0])
 
 
 def test_nearest_neighbours_keeps_k_closest():
