@@ -20,6 +20,7 @@ import os
 import platform
 import tempfile
 import time
+from multiprocessing import get_context
 from pathlib import Path
 
 from uamsim.sweep import load_sweep, query, run_sweep
@@ -34,6 +35,42 @@ def sweep_file(folder: Path, densities: list[int], seeds: int, stages: list[str]
     path = folder / "bench.toml"
     path.write_text("\n".join(lines) + "\n")
     return path
+
+
+def _bare_runs(k: int, barrier, out) -> None:  # noqa: ANN001
+    """k paper runs (traffic, dilation, evaluation) straight through run_pipeline."""
+    from uamsim.pipeline import run_pipeline
+    from uamsim.scenario import load_scenario
+
+    sc = load_scenario("paper")
+    sc.traffic.level.n_agents = 30
+    with tempfile.TemporaryDirectory() as tmp:
+        run_pipeline(sc, Path(tmp), ["traffic", "dilation", "evaluation"])  # warm up
+        barrier.wait()
+        t0 = time.perf_counter()
+        for seed in range(k):
+            sc.seed = seed
+            run_pipeline(sc, Path(tmp), ["traffic", "dilation", "evaluation"])
+        out.put(time.perf_counter() - t0)
+
+
+def machine_ceiling(k: int = 6) -> float:
+    """How much faster 2 plain processes do the same runs than 1, on this machine, now.
+
+    No sweep machinery: the upper bound of the sweep's speed-up under the current load.
+    """
+    ctx = get_context("spawn")
+    rates = {}
+    for n in (1, 2):
+        barrier, out = ctx.Barrier(n), ctx.Queue()
+        procs = [ctx.Process(target=_bare_runs, args=(k, barrier, out)) for _ in range(n)]
+        for p in procs:
+            p.start()
+        times = [out.get() for _ in procs]
+        for p in procs:
+            p.join()
+        rates[n] = n * k / max(times)
+    return rates[2] / rates[1]
 
 
 def cpu_model() -> str:
@@ -84,6 +121,9 @@ def main() -> None:
             speedup = rates[2] / rates[1]
             print(f"speed-up with 2 workers: {speedup:.2f}x (target >= 1.8x), "
                   f"parallel efficiency {100 * speedup / 2:.0f}%")
+            print(f"machine ceiling now: 2 plain processes doing paper runs are "
+                  f"{machine_ceiling():.2f}x faster than 1 (no sweep machinery; "
+                  f"load average {os.getloadavg()[0]:.1f})")
 
 
 if __name__ == "__main__":

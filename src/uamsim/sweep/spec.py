@@ -326,7 +326,8 @@ def _validate(data: dict[str, Any], base_file: Path, file: Path, values: dict[st
                 raise InputError(file, fields[p], f"value {values[p]!r}: {exc.problem}"
                                  + (f" (scenario field {where})" if where and where != p else "")
                                  ) from None
-        raise InputError(file, None, f"the base scenario with [set] applied: {exc}") from None
+        point = ", ".join(f"{p} = {v!r}" for p, v in values.items())
+        raise InputError(file, None, f"the run with {point}: {exc}") from None
 
 
 def _check(sc: Scenario, text: str, stages: list[str], file: Path, values: dict[str, Any],
