@@ -275,7 +275,8 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
         pool.wait_for_workers(console)
     else:
         pool = LocalPool(min(workers or os.cpu_count() or 1, len(todo)))
-    console.print(f"executor: {pool.describe()}")
+    executor = pool.describe()
+    console.print(f"executor: {executor}")
     try:
         report = _loop(sweep, out_dir, todo, skipped, pool, store, axis_types, console,
                        commit_interval)
@@ -285,6 +286,7 @@ def run_sweep(sweep: Sweep, out_dir: Path, *, workers: int | None = None,
         raise
     store.release()
     pool.close()
+    report.executor = executor
     return report
 
 
