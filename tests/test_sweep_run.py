@@ -77,6 +77,24 @@ def test_dask_local_cluster_same_tables(one_worker, tmp_path):
     assert_same_tables(tables_of(one_worker), tables_of(tmp_path / "out"))
 
 
+def test_dask_failed_and_worker_killing_runs_are_recorded(tmp_path, monkeypatch):
+    """On Dask a run that raises is failed with its error; one that kills every worker it
+    lands on comes back as KilledWorker, is failed, and the sweep goes on."""
+    distributed = pytest.importorskip("distributed")
+    monkeypatch.setitem(pipeline.STAGE_MODULES, "probe", "test_sweep_probe")
+    body = ('stages = ["traffic", "probe"]\n[axes]\n"traffic.level.n_agents" = '
+            f'[3, {PROBE_FAIL_AGENTS}, {PROBE_CRASH_AGENTS}, 5]\n')
+    sw = load_sweep(write_sweep(tmp_path, body))
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        report = run_sweep(sw, tmp_path / "out", scheduler=cluster.scheduler_address)
+    assert (report.done, report.failed) == (2, 2)
+    runs = query(tmp_path / "out", "SELECT n_agents, status, error FROM runs ORDER BY 1")
+    assert runs["status"].tolist() == ["done", "failed", "done", "failed"]
+    assert "probe: refusing" in runs["error"].iloc[1]
+    assert runs["error"].iloc[3].startswith("KilledWorker")
+
+
 def test_failed_run_is_recorded_and_the_sweep_goes_on(tmp_path, monkeypatch):
     monkeypatch.setitem(pipeline.STAGE_MODULES, "probe", "test_sweep_probe")
     body = ('stages = ["traffic", "probe"]\n[axes]\n'
