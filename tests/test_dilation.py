@@ -9,9 +9,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy import stats
 
+from uamsim.counter_rng import uniforms
 from uamsim.dilation import dilate, load_profile
 from uamsim.dilation.compress import compress
-from uamsim.dilation.draws import uniforms
 from uamsim.errors import InputError
 from uamsim.schemas import SEGMENTS, WAYPOINTS3D, conform
 

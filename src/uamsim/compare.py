@@ -3,7 +3,7 @@
 Every combination of the ``--vary PATH=V1,V2,...`` values (Cartesian product) runs through
 the pipeline with the same seed(s), hence the same flight list: the i-th flight of a run has
 the same origin, destination and (Poisson/schedule) desired departure in every combination
-(demand draws one pair per flight from the scenario's seed; see ``traffic.demand.draw_od_each``);
+(demand draws one pair per flight from the scenario's seed; see ``traffic.demand.draw_od``);
 only when it is created (density mode: when an earlier flight finishes) depends on the traffic.
 The runs go into ``OUT/runs/<combination>-seed<N>/``; the table into ``OUT/compare.parquet``,
 ``compare.csv`` and ``compare.md`` (one row per combination, mean over seeds, and ``*_std``

@@ -80,7 +80,8 @@ def run_summary(summaries: dict[str, Any], run_dir: Path) -> Table:
             table.add_row(f"{name} stage", f"{timings[name]:.2f} s")
     if timings:
         table.add_row("total", f"{sum(timings.values()):.2f} s")
-    mission_file, seg_file = run_dir / "mission_results.parquet", run_dir / "segment_results.parquet"
+    mission_file = run_dir / "mission_results.parquet"
+    seg_file = run_dir / "segment_results.parquet"
     if mission_file.is_file() and seg_file.is_file():
         import pandas as pd
 

@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from uamsim.counter_rng import uniforms
 from uamsim.dilation.compress import DEFAULT_TOLERANCE, Legs, compress
-from uamsim.dilation.draws import uniforms
 from uamsim.dilation.kinematics import EMPTY_TRAJECTORY, segment_kinematics
 from uamsim.dilation.profile import (
     DIRECTION,

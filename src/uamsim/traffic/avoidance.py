@@ -15,6 +15,8 @@ import numpy as np
 
 from uamsim.traffic.registry import register
 
+_BLOCK = 1 << 16  # pairs per block in mvp()
+
 
 @dataclass(frozen=True)
 class AvoidanceParams:
@@ -51,18 +53,18 @@ def mvp_pair_corrections(dp: np.ndarray, dv: np.ndarray,
     ``ignore_past_cpa`` ignores intruders whose CPA is already past.
     """
     out = np.zeros_like(dp)
-    fx, fy = _mvp_components(dp[:, 0], dp[:, 1], dv[:, 0], dv[:, 1], params)
-    out[:, 0], out[:, 1] = fx, fy
+    idx, fx, fy = _mvp_components(dp[:, 0], dp[:, 1], dv[:, 0], dv[:, 1], params)
+    out[idx, 0], out[idx, 1] = fx, fy
     return out
 
 
 def _mvp_components(dpx: np.ndarray, dpy: np.ndarray, dvx: np.ndarray, dvy: np.ndarray,
-                    params: AvoidanceParams) -> tuple[np.ndarray, np.ndarray]:
-    """mvp_pair_corrections on 1-D component arrays (cheaper than (m, 2) arrays)."""
+                    params: AvoidanceParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """mvp_pair_corrections on 1-D component arrays (cheaper than (m, 2) arrays); returns
+    the indices of the pairs with a correction and the correction's components."""
     R = params.min_separation
     Rp = 1.1 * R
-    fx = np.zeros_like(dpx)
-    fy = np.zeros_like(dpx)
+    none = (np.zeros(0, dtype=np.intp), np.zeros(0), np.zeros(0))
     # miss distance without forming the CPA vector for every pair (most pairs are far from
     # conflict): |dp + dv t_cpa|^2 = |dp|^2 - (dp.dv)^2 / |dv|^2
     dv2 = dvx * dvx
@@ -79,7 +81,7 @@ def _mvp_components(dpx: np.ndarray, dpy: np.ndarray, dvx: np.ndarray, dvy: np.n
     active &= d2 > 0.0
     idx = np.flatnonzero(active)
     if idx.size == 0:
-        return fx, fy
+        return none
     dpx, dpy, dvx, dvy = dpx[idx], dpy[idx], dvx[idx], dvy[idx]
     tcpa = np.where(moving[idx], -dpdv[idx] / np.where(moving[idx], dv2[idx], 1.0), 0.0)
     keep = np.ones(idx.size, dtype=bool)
@@ -90,7 +92,7 @@ def _mvp_components(dpx: np.ndarray, dpy: np.ndarray, dvx: np.ndarray, dvy: np.n
     if not keep.all():
         idx, dpx, dpy, dvx, dvy, tcpa = (a[keep] for a in (idx, dpx, dpy, dvx, dvy, tcpa))
         if idx.size == 0:
-            return fx, fy
+            return none
     cx = dpx + dvx * tcpa
     cy = dpy + dvy * tcpa
     h, dist = np.hypot(cx, cy), np.sqrt(d2[idx])
@@ -107,9 +109,7 @@ def _mvp_components(dpx: np.ndarray, dpy: np.ndarray, dvx: np.ndarray, dvy: np.n
         needed = np.where(far, Rp / np.cos(ang) - h, np.where(tcpa > 0.0, Rp - h, 0.0))
         t_abs = np.abs(tcpa)
         scale = np.where(t_abs > 1e-9, needed / (t_abs * h), 0.0)
-    fx[idx] = cx * scale
-    fy[idx] = cy * scale
-    return fx, fy
+    return idx, cx * scale, cy * scale
 
 
 @register("avoidance", "mvp")
@@ -119,12 +119,20 @@ def mvp(p: np.ndarray, v: np.ndarray, vd: np.ndarray, own: np.ndarray, intr: np.
     out = vd.copy()
     if own.size == 0:
         return out
-    px, py, vx, vy = p[:, 0], p[:, 1], v[:, 0], v[:, 1]
-    fx, fy = _mvp_components(px[own] - px[intr], py[own] - py[intr],
-                             vd[own, 0] - vx[intr], vd[own, 1] - vy[intr], params)
+    px, py, vx, vy, vdx, vdy = p[:, 0], p[:, 1], v[:, 0], v[:, 1], vd[:, 0], vd[:, 1]
+    hits, gx, gy = [], [], []
+    # blocks of pairs keep the temporaries in cache (a loop over blocks, not over pairs)
+    for s in range(0, own.size, _BLOCK):
+        o, i = own[s:s + _BLOCK], intr[s:s + _BLOCK]
+        idx, fx, fy = _mvp_components(px[o] - px[i], py[o] - py[i], vdx[o] - vx[i],
+                                      vdy[o] - vy[i], params)
+        hits.append(o[idx])
+        gx.append(fx)
+        gy.append(fy)
+    who = np.concatenate(hits)
     n = len(p)
-    out[:, 0] += np.bincount(own, weights=fx, minlength=n)
-    out[:, 1] += np.bincount(own, weights=fy, minlength=n)
+    out[:, 0] += np.bincount(who, weights=np.concatenate(gx), minlength=n)
+    out[:, 1] += np.bincount(who, weights=np.concatenate(gy), minlength=n)
     return out
 
 
@@ -137,7 +145,9 @@ def clamp_speed(v: np.ndarray, vd: np.ndarray, v_min: float, v_max: float) -> np
     target = np.clip(speed, v_min, v_max)
     out = v.copy()
     moving = speed > 0.0
-    out[moving] *= (target[moving] / speed[moving])[:, None]
+    fix = moving & (target != speed)  # within bounds: left exactly as it is
+    # unit vector first: target / speed overflows for subnormal speeds
+    out[fix] = v[fix] / speed[fix, None] * target[fix, None]
     if v_min > 0.0 and (~moving).any():
         dspeed = np.hypot(vd[~moving, 0], vd[~moving, 1])
         with np.errstate(invalid="ignore", divide="ignore"):

@@ -1,4 +1,4 @@
-"""Demand: origin/destination pairs for new flights, drawn in batches (vectorized).
+"""Demand: origin/destination pairs for new flights, vectorized and counter-based per flight.
 
 ``perimeter`` is the original simulator's model (Ramee & Mavris 2021): the origin is uniform on
 the square's perimeter; a heading drawn uniformly in [0, pi) (or its opposite, whichever points
@@ -11,37 +11,47 @@ from __future__ import annotations
 
 import numpy as np
 
+from uamsim.counter_rng import DEMAND_STREAM, uniforms
+from uamsim.errors import InputError
 from uamsim.scenario import Scenario
 
 _MAX_REDRAWS = 1000
 
 
-def draw_od(sc: Scenario, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """``n`` origin/destination pairs as two (n, 2) arrays, in metres."""
+def draw_od(sc: Scenario, flight_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Origin/destination pairs of the given flights as two (n, 2) arrays, in metres.
+
+    Draws are counter-based (uamsim.counter_rng): flight i's pair depends only on the scenario
+    seed and i, not on how flights are batched, so every UTM alternative run on one seed flies
+    the same flight list. Each attempt uses two uniforms; rejected pairs try the next two.
+    """
+    ids = np.asarray(flight_ids, dtype=np.int64)
     draw = _perimeter if sc.demand.model == "perimeter" else _vertiports
-    orig = np.empty((n, 2))
-    dest = np.empty((n, 2))
-    todo = np.arange(n)
-    for _ in range(_MAX_REDRAWS):
+    orig = np.empty((ids.size, 2))
+    dest = np.empty((ids.size, 2))
+    todo = np.arange(ids.size)
+    for attempt in range(_MAX_REDRAWS):
         if todo.size == 0:
             return orig, dest
-        o, d = draw(sc, todo.size, rng)
+        u = uniforms(sc.seed, ids[todo], 2, stream=DEMAND_STREAM, first=2 * attempt)
+        o, d, ok = draw(sc, u[:, 0], u[:, 1])
         orig[todo], dest[todo] = o, d
-        todo = todo[np.hypot(*(d - o).T) <= sc.demand.min_distance]
-    raise RuntimeError("demand: could not draw origin/destination pairs farther apart than "
-                       "demand.min_distance")
+        todo = todo[~ok | (np.hypot(*(d - o).T) <= sc.demand.min_distance)]
+    raise InputError(sc.source, "demand.min_distance",
+                     "no origin/destination pair is farther apart than this")
 
 
-def _perimeter(sc: Scenario, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def _perimeter(sc: Scenario, u1: np.ndarray,
+               u2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     W, H = sc.airspace.width, sc.airspace.height
-    s = rng.uniform(0.0, 2 * (W + H), n)  # arclength along the perimeter: uniform per metre
+    s = u1 * 2 * (W + H)  # arclength along the perimeter: uniform per metre
     side = np.select([s < W, s < W + H, s < 2 * W + H], [0, 1, 2], 3)
     u = np.select([side == 0, side == 1, side == 2], [s, s - W, s - W - H], s - 2 * W - H)
     # sides: 0 bottom (y=0) 1 right (x=W) 2 top (y=H) 3 left (x=0), walked counter-clockwise
     x = np.select([side == 0, side == 1, side == 2], [u, W, W - u], 0.0)
     y = np.select([side == 0, side == 1, side == 2], [0.0, u, H], H - u)
     inward = np.array([[0.0, 1.0], [-1.0, 0.0], [0.0, -1.0], [1.0, 0.0]])[side]
-    theta = rng.uniform(0.0, np.pi, n)
+    theta = u2 * np.pi
     d = np.stack([np.cos(theta), np.sin(theta)], axis=1)
     flip = np.einsum("ij,ij->i", d, inward) < 0
     d[flip] *= -1.0
@@ -56,41 +66,26 @@ def _perimeter(sc: Scenario, n: int, rng: np.random.Generator) -> tuple[np.ndarr
     dest = orig + d * t[:, None]
     dest[:, 0] = np.clip(dest[:, 0], 0.0, W)
     dest[:, 1] = np.clip(dest[:, 1], 0.0, H)
-    return orig, dest
+    return orig, dest, t > 0
 
 
 _PORTS: dict[int, tuple[list, np.ndarray, np.ndarray]] = {}
 
 
 def _port_arrays(ports: list) -> tuple[np.ndarray, np.ndarray]:
-    """Vertiport positions and normalized weights, built once per vertiport list."""
+    """Vertiport positions and cumulative normalized weights, built once per vertiport list."""
     cached = _PORTS.get(id(ports))
     if cached is None or cached[0] is not ports:
         xy = np.array([[p.x, p.y] for p in ports])
         w = np.array([p.weight for p in ports])
-        cached = _PORTS[id(ports)] = (ports, xy, w / w.sum())
+        cached = _PORTS[id(ports)] = (ports, xy, np.cumsum(w) / w.sum())
     return cached[1], cached[2]
 
 
-def _vertiports(sc: Scenario, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    ports = sc.demand.vertiports
-    xy, w = _port_arrays(ports)
-    a = rng.choice(len(ports), size=n, p=w)
-    b = rng.choice(len(ports), size=n, p=w)
-    same = a == b
-    while same.any():  # destination differs from origin
-        b[same] = rng.choice(len(ports), size=int(same.sum()), p=w)
-        same = a == b
-    return xy[a], xy[b]
-
-
-def draw_od_each(sc: Scenario, n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
-    """``n`` pairs drawn one flight at a time: the i-th flight of a run gets the same pair
-    whatever the batches it is created in, so runs of different UTM alternatives with one seed
-    fly the same flight list (creation in batches depends on when flights finish)."""
-    if n == 1:
-        return draw_od(sc, 1, rng)
-    pairs = [draw_od(sc, 1, rng) for _ in range(n)]
-    if not pairs:
-        return np.empty((0, 2)), np.empty((0, 2))
-    return np.concatenate([p[0] for p in pairs]), np.concatenate([p[1] for p in pairs])
+def _vertiports(sc: Scenario, u1: np.ndarray,
+                u2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    xy, cdf = _port_arrays(sc.demand.vertiports)
+    # weighted choice by inverse CDF: O(log ports) per draw
+    a = np.minimum(np.searchsorted(cdf, u1, side="right"), len(cdf) - 1)
+    b = np.minimum(np.searchsorted(cdf, u2, side="right"), len(cdf) - 1)
+    return xy[a], xy[b], a != b  # same port: drawn again

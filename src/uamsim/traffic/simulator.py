@@ -25,13 +25,15 @@ from uamsim.scenario import Scenario
 from uamsim.schemas import FLIGHTS, LOS_EVENTS, TRAJECTORIES
 from uamsim.traffic import registry
 from uamsim.traffic.avoidance import AvoidanceParams, clamp_speed
-from uamsim.traffic.demand import draw_od_each
+from uamsim.traffic.demand import draw_od
 from uamsim.traffic.metrics import traffic_metrics
 from uamsim.traffic.separation import EpisodeTracker, step_los
 
 WAITING, AIRBORNE, FINISHED, CANCELLED = 0, 1, 2, 3
 _STATUS = {WAITING: "grounded_at_end", AIRBORNE: "airborne_at_end", FINISHED: "finished",
            CANCELLED: "cancelled"}
+
+_REORDER_MIN = 2000  # agents; below this the arrays fit in cache anyway
 
 Progress = Callable[[float, int, int], None]  # (t, valid finished, flights created)
 
@@ -135,7 +137,7 @@ class Simulation:
     # ---------------------------------------------------------------- demand
     def _create(self, k: int, desired: np.ndarray) -> None:
         if k > 0:
-            self._add(*draw_od_each(self.sc, k, self.rng), desired)
+            self._add(*draw_od(self.sc, np.arange(self.f.n, self.f.n + k)), desired)
 
     def _add(self, o: np.ndarray, d: np.ndarray, desired: np.ndarray) -> None:
         layer = self.structure(o, d, self.sc.airspace.layers)
@@ -256,6 +258,11 @@ class Simulation:
             if self.strategic is not None:  # exactly on the plan (no rounding drift)
                 self.p = self.strategic.snap(self.air, self.steps + 1, self.p)
             self.f.cols["length"][self.air] += np.hypot(v_new[:, 0], v_new[:, 1]) * self.dt
+            if tree_now is not None and n >= _REORDER_MIN:
+                # keep agents in the tree's spatial order: neighbours sit close in memory,
+                # which makes next step's pair gathers cache-friendly (order is not observable)
+                perm = tree_now.indices
+                self.air, self.p, self.v = self.air[perm], self.p[perm], self.v[perm]
         self.t += self.dt
         self.steps += 1
         self._arrive()
