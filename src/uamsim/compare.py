@@ -27,7 +27,7 @@ from rich.table import Table
 from uamsim import pipeline
 from uamsim.errors import InputError
 from uamsim.io import write_table, write_text
-from uamsim.scenario import Scenario, scenario_from_dict
+from uamsim.scenario import Scenario, drop_none, scenario_from_dict
 
 #: metric key -> (column header, format, scale applied for display)
 METRICS: dict[str, tuple[str, str, float]] = {
@@ -93,20 +93,12 @@ def plan_runs(sc: Scenario, varies: list[tuple[str, list[Any]]],
                 _set(data, path, v)
             data["seed"] = seed
             try:
-                one = scenario_from_dict(_drop_none(data), source=source)
+                one = scenario_from_dict(drop_none(data), source=source)
             except InputError as exc:
                 raise InputError(exc.file, exc.field,
                                  f"{exc.problem} (in combination {_label(params)})") from None
             runs.append((params, seed, one))
     return runs
-
-
-def _drop_none(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {k: _drop_none(v) for k, v in obj.items() if v is not None}
-    if isinstance(obj, list):
-        return [_drop_none(v) for v in obj]
-    return obj
 
 
 def _run_metrics(summary: dict, run_dir: Path, stages: list[str]) -> dict[str, float]:

@@ -303,7 +303,7 @@ class Scenario(Section):
 
     def to_toml(self) -> str:
         """The resolved scenario (every default filled in) as TOML."""
-        return tomli_w.dumps(_drop_none(self.model_dump(mode="json")))
+        return tomli_w.dumps(drop_none(self.model_dump(mode="json")))
 
     def write(self, path: Path) -> None:
         write_text(self.to_toml(), path)
@@ -318,11 +318,12 @@ class Scenario(Section):
         return Path(self._source).parent if self._source else None
 
 
-def _drop_none(obj: Any) -> Any:
+def drop_none(obj: Any) -> Any:
+    """``obj`` without the None values of its dicts (TOML has no null)."""
     if isinstance(obj, dict):
-        return {k: _drop_none(v) for k, v in obj.items() if v is not None}
+        return {k: drop_none(v) for k, v in obj.items() if v is not None}
     if isinstance(obj, list):
-        return [_drop_none(v) for v in obj]
+        return [drop_none(v) for v in obj]
     return obj
 
 
