@@ -8,14 +8,12 @@ Quantities may be written in SI or with a unit string (``"1500 ft"``, ``"45 m/s"
 from __future__ import annotations
 
 import csv
-from functools import partial
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Any, Literal
 
 import tomli_w
 from pydantic import (
     BaseModel,
-    BeforeValidator,
     ConfigDict,
     Field,
     PrivateAttr,
@@ -30,15 +28,10 @@ from uamsim.errors import InputError
 from uamsim.io import read_toml, write_text
 from uamsim.resources import resolve
 
-
-def _unit(dimension: str, value: Any) -> float:
-    return units.to_si(value, dimension)
-
-
-Length = Annotated[float, BeforeValidator(partial(_unit, "length"))]
-Speed = Annotated[float, BeforeValidator(partial(_unit, "speed"))]
-Duration = Annotated[float, BeforeValidator(partial(_unit, "time"))]
-Angle = Annotated[float, BeforeValidator(partial(_unit, "angle"))]
+Length = units.quantity("length")
+Speed = units.quantity("speed")
+Duration = units.quantity("time")
+Angle = units.quantity("angle")
 
 
 class Section(BaseModel):

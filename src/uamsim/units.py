@@ -9,6 +9,10 @@ from __future__ import annotations
 
 import math
 import re
+from functools import partial
+from typing import Annotated, Any
+
+from pydantic import BeforeValidator
 
 FT = 0.3048
 MILE = 1609.344
@@ -80,3 +84,14 @@ def from_si(value: float, unit: str) -> float:
         if unit in table:
             return value / table[unit]
     raise ValueError(f"unknown unit {unit!r}")
+
+
+def _field(dimension: str, value: object) -> float:
+    return to_si(value, dimension)
+
+
+def quantity(dimension: str) -> Any:
+    """A pydantic field type: a float in SI, written as a number or ``"<number> <unit>"``."""
+    if dimension not in UNITS:
+        raise KeyError(dimension)
+    return Annotated[float, BeforeValidator(partial(_field, dimension))]

@@ -8,29 +8,23 @@ are errors. The classes here hold data only; the physics lives in :mod:`uamsim.p
 from __future__ import annotations
 
 import math
-from functools import partial
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from uamsim import units
 
-
-def _si(dimension: str, value: Any) -> float:
-    return units.to_si(value, dimension)
-
-
-Length = Annotated[float, BeforeValidator(partial(_si, "length"))]
-Speed = Annotated[float, BeforeValidator(partial(_si, "speed"))]
-Mass = Annotated[float, BeforeValidator(partial(_si, "mass"))]
-Area = Annotated[float, BeforeValidator(partial(_si, "area"))]
-Power = Annotated[float, BeforeValidator(partial(_si, "power"))]
-Energy = Annotated[float, BeforeValidator(partial(_si, "energy"))]
-Voltage = Annotated[float, BeforeValidator(partial(_si, "voltage"))]
-Current = Annotated[float, BeforeValidator(partial(_si, "current"))]
-Resistance = Annotated[float, BeforeValidator(partial(_si, "resistance"))]
-Force = Annotated[float, BeforeValidator(partial(_si, "force"))]
-SpecificEnergy = Annotated[float, BeforeValidator(partial(_si, "specific_energy"))]
+Length = units.quantity("length")
+Speed = units.quantity("speed")
+Mass = units.quantity("mass")
+Area = units.quantity("area")
+Power = units.quantity("power")
+Energy = units.quantity("energy")
+Voltage = units.quantity("voltage")
+Current = units.quantity("current")
+Resistance = units.quantity("resistance")
+Force = units.quantity("force")
+SpecificEnergy = units.quantity("specific_energy")
 
 Fraction = Annotated[float, Field(gt=0, le=1)]
 
