@@ -73,3 +73,21 @@ def test_rerun_from_evaluation_with_another_vehicle(paper_run, tmp_path):
 def test_from_unknown_stage(tmp_path):
     res = CliRunner().invoke(app, ["run", "-o", str(tmp_path), "--from", "nope"])
     assert res.exit_code == 2
+
+
+def test_failure_in_a_later_stage_keeps_earlier_tables(tmp_path, monkeypatch):
+    import uamsim.performance.stage as evaluation
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("evaluation broke")
+
+    monkeypatch.setattr(evaluation, "run", broken)
+    sc = load_scenario("paper")
+    sc.traffic.stop.valid_flights = 5
+    with pytest.raises(RuntimeError, match="evaluation broke"):
+        run_pipeline(sc, tmp_path, stages=list(ALL_STAGES))
+    for name in ("flights", "trajectories", "los_events", "segments", "waypoints3d"):
+        assert (tmp_path / f"{name}.parquet").is_file()
+    assert not (tmp_path / "mission_results.parquet").exists()
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert "dilation" in summary and "evaluation" not in summary
