@@ -127,3 +127,24 @@ def test_plan_registry_grows_past_its_initial_capacity():
     assert start.tolist() == [4, 4]
     assert acc.has_plan(np.array([5, 3000, 4000])).tolist() == [True, True, False]
     assert acc.departures(ids, 4).tolist() == [True, True]
+
+
+def test_stage_prints_cancellations_and_planning_time_for_strategic_runs(tmp_path):
+    from rich.console import Console
+
+    from uamsim.traffic import stage
+
+    f = [dict(origin_x=0, origin_y=0, destination_x=9000, destination_y=0, departure=0)] * 2
+    for access, shown in [("strategic", True), ("free", False)]:
+        sc = schedule_scenario(f, traffic={"dt": 10.0, "access": access,
+                                           "strategic": {"max_ground_delay": 0}})
+        console = Console(record=True, width=120)
+        m = stage.run(sc, tmp_path, console)
+        text = console.export_text()
+        assert ("cancelled flights (all)" in text) == shown
+        assert ("mean planning time (ms/flight)" in text) == shown
+        if shown:  # the second flight cannot leave without a ground delay: cancelled
+            line = next(ln for ln in text.splitlines() if "cancelled flights (all)" in ln)
+            assert line.split()[-2] == "1" and m["cancelled"] == 1
+            share = next(ln for ln in text.splitlines() if "cancelled share" in ln)
+            assert share.split()[-2] == f"{m['cancelled_share']:.3f}"

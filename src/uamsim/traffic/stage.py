@@ -11,6 +11,7 @@ from rich.table import Table
 from uamsim.io import write_table
 from uamsim.scenario import Scenario
 from uamsim.schemas import FLIGHTS, LOS_EVENTS, TRAJECTORIES, conform
+from uamsim.traffic import registry
 from uamsim.traffic.simulator import TrafficResult, simulate
 
 METRIC_LABELS = {
@@ -30,19 +31,31 @@ METRIC_LABELS = {
     "ground_delay_mean": ("mean ground delay (s)", "{:.1f}"),
 }
 
+#: shown only when the access control plans flights (strategic): key -> (label, format, scale)
+PLANNED_METRIC_LABELS = {
+    "cancelled": ("cancelled flights (all)", "{:d}", 1),
+    "cancelled_share": ("cancelled share (valid flights)", "{:.3f}", 1.0),
+    "planning_time_mean": ("mean planning time (ms/flight)", "{:.2f}", 1000.0),
+}
+
 
 def check(sc: Scenario) -> None:
     """Everything the traffic stage needs is in the validated scenario."""
 
 
-def metrics_table(metrics: dict, title: str = "Traffic (valid flights)") -> Table:
-    """A rich table of the traffic metrics."""
+def metrics_table(metrics: dict, title: str = "Traffic (valid flights)",
+                  planned: bool = False) -> Table:
+    """A rich table of the traffic metrics; with ``planned`` (strategic access) also the
+    cancellations and the planning time."""
+    rows = [(key, label, fmt, 1) for key, (label, fmt) in METRIC_LABELS.items()]
+    if planned:
+        rows += [(key, *spec) for key, spec in PLANNED_METRIC_LABELS.items()]
     table = Table(title=title)
     table.add_column("metric")
     table.add_column("value", justify="right")
-    for key, (label, fmt) in METRIC_LABELS.items():
+    for key, label, fmt, scale in rows:
         value = metrics.get(key)
-        text = "n/a" if value is None or value != value else fmt.format(value)
+        text = "n/a" if value is None or value != value else fmt.format(value * scale)
         table.add_row(label, text)
     return table
 
@@ -69,5 +82,6 @@ def run(sc: Scenario, run_dir: Path, console: Console) -> dict:
 
         result = simulate(sc, progress)
     write_result(result, run_dir)
-    console.print(metrics_table(result.metrics))
+    planned = getattr(registry.get("access", sc.traffic.access), "planned", False)
+    console.print(metrics_table(result.metrics, planned=planned))
     return result.metrics
