@@ -334,16 +334,30 @@ def _loop(sweep: Sweep, out_dir: Path, todo: list[RunSpec], skipped: int,
         batch = []
         last_commit = time.perf_counter()
 
+    def submit(run: RunSpec) -> bool:
+        """Hand a run to the pool; False if the pool broke under a run still in flight."""
+        try:
+            inflight[pool.submit(make_task(run, sweep, _rd(out_dir, run)))] = run
+        except BrokenProcessPool:  # the broken futures arrive with the next wait
+            if not inflight:
+                pool.restart()
+            return False
+        return True
+
     def step() -> None:
         """Submit what fits, collect what finished, commit when due."""
         nonlocal solo, busy
         t0 = time.perf_counter()
         if solo is None and suspects and not inflight:
             solo = suspects.popleft()
-            inflight[pool.submit(make_task(solo, sweep, _rd(out_dir, solo)))] = solo
+            if not submit(solo):
+                suspects.appendleft(solo)
+                solo = None
         while solo is None and not suspects and queue and len(inflight) < pool.capacity():
             run = queue.popleft()
-            inflight[pool.submit(make_task(run, sweep, _rd(out_dir, run)))] = run
+            if not submit(run):
+                queue.appendleft(run)
+                break
         busy += time.perf_counter() - t0
         done = pool.wait(list(inflight), timeout=0.25)
         t0 = time.perf_counter()
