@@ -46,6 +46,26 @@ def test_cut_off_half_plane_by_hand():
     assert not permitted(point[0], direction[0], [1.51, -3.0])
 
 
+
+def test_colliding_half_plane_uses_the_time_step_by_hand():
+    # A and B at rest 400 m apart (inside R = 500): the horizon is replaced by dt = 10 s.
+    # w = v_rel - p_rel / dt = (-40, 0), |w| = 40 m/s; u = (R / dt - |w|) w / |w|
+    # = (50 - 40) (-1, 0) = (-10, 0): the pair must open up 10 m/s in relative speed (100 m in
+    # one step, from 400 m to R); A takes half: vx <= -5 m/s (line through (-5, 0) along +y).
+    point, direction = orca_half_planes(np.array([[400.0, 0.0]]), np.zeros((1, 2)),
+                                        np.zeros((1, 2)), 500.0, 250.0, 10.0)
+    assert point[0] == pytest.approx([-5.0, 0.0])
+    assert direction[0] == pytest.approx([0.0, 1.0])
+    assert permitted(point[0], direction[0], [-5.01, 7.0])
+    assert not permitted(point[0], direction[0], [-4.99, -7.0])
+    # B's mirror constraint is vx >= 5 m/s: together 10 m/s x 10 s = 100 m, back to R
+    point_b, direction_b = orca_half_planes(np.array([[-400.0, 0.0]]), np.zeros((1, 2)),
+                                            np.zeros((1, 2)), 500.0, 250.0, 10.0)
+    assert point_b[0] == pytest.approx([5.0, 0.0])
+    assert permitted(point_b[0], direction_b[0], [5.01, 3.0])
+    assert not permitted(point_b[0], direction_b[0], [4.99, 3.0])
+
+
 def test_lp_speed_bound_and_several_lines():
     # two half-planes x <= 1 (direction +y) and y >= 2 (direction +x) with |v| <= 3: the best
     # point for v_pref = (3, 0) is the corner (1, 2)
