@@ -82,4 +82,6 @@ def test_bad_vary_is_one_line_and_writes_nothing(tmp_path, args, problem):
     res = CliRunner().invoke(app, ["compare", "paper", "-o", str(out), *args])
     assert res.exit_code == 2
     assert problem in res.output
+    assert len(res.output.strip().splitlines()) == 1
+    assert res.output.startswith("error: --vary")  # blamed on the option, not on paper.toml
     assert not out.exists()

@@ -7,7 +7,9 @@ the same origin, destination and (Poisson/schedule) desired departure in every c
 only when it is created (density mode: when an earlier flight finishes) depends on the traffic.
 The runs go into ``OUT/runs/<combination>-seed<N>/``; the table into ``OUT/compare.parquet``,
 ``compare.csv`` and ``compare.md`` (one row per combination, mean over seeds, and ``*_std``
-columns with several seeds) and the per-run rows into ``OUT/compare_runs.parquet``.
+columns with several seeds), the per-run rows into ``OUT/compare_runs.parquet`` and an HTML page
+of the table with links to the runs into ``OUT/index.html`` (uamsim.report.comparison; a run's
+own report, built afterwards with ``uamsim report``, shows the table too).
 """
 
 from __future__ import annotations
@@ -94,8 +96,8 @@ def plan_runs(sc: Scenario, varies: list[tuple[str, list[Any]]],
             data["seed"] = seed
             try:
                 one = scenario_from_dict(drop_none(data), source=source)
-            except InputError as exc:
-                raise InputError(exc.file, exc.field,
+            except InputError as exc:  # the base scenario is valid: the --vary value is not
+                raise InputError("--vary", exc.field,
                                  f"{exc.problem} (in combination {_label(params)})") from None
             runs.append((params, seed, one))
     return runs
@@ -151,6 +153,9 @@ def compare(sc: Scenario, varies: list[tuple[str, list[Any]]], seeds: list[int],
     write_table(table, out / "compare.parquet")
     write_text(table.to_csv(index=False), out / "compare.csv")
     write_text(_markdown(table, keys, seeds, identical), out / "compare.md")
+    from uamsim.report.comparison import render_compare_page
+
+    write_text(render_compare_page(out), out / "index.html")
     console.print(rich_table(table, keys, seeds))
     console.print(f"same flight list in every combination: {'yes' if identical else 'NO'}")
     console.print(f"comparison written to {out}")
