@@ -49,6 +49,9 @@ def test_user_file_by_path_and_base(tmp_path):
     (("oswald = 0.74", "oswald = 0.74\nswept = true"), "wing.swept", "unknown field"),
     (('role = "lift"', 'role = "hover"'), "rotors[0].role", "'lift' or 'forward'"),
     (('[battery]\nmodel = "datta"', '[battery]\nmodel = "magic"'), "battery.model", "datta"),
+    (('takeoff = "2450 lb"', "takeoff = inf"), "mass.takeoff", "finite"),
+    (("cd0 = 0.023", "cd0 = nan"), "wing.cd0", "finite"),
+    (("initial_soc = 1.0", "initial_soc = 0.15"), "battery", "soc_reserve must be below"),
 ])
 def test_bad_file_names_file_field_problem(tmp_path, edit, field, words):
     old, new = edit
@@ -60,6 +63,19 @@ def test_bad_file_names_file_field_problem(tmp_path, edit, field, words):
     assert err.value.file == str(p)
     assert err.value.field == field
     assert words in err.value.problem
+
+
+def test_motor_that_cannot_be_sized_names_its_group(tmp_path):
+    from uamsim.performance.solver.powertrain import powertrain
+
+    p = tmp_path / "weak_motor.toml"
+    old = 'no_load_current = "2 A"'
+    assert old in CORA
+    p.write_text(CORA.replace(old, 'no_load_current = "2000 A"'), encoding="utf-8")
+    with pytest.raises(InputError) as err:
+        powertrain(load_vehicle(p), file=p)
+    assert err.value.field == "rotors[1].motor"
+    assert "cannot size the motor" in err.value.problem
 
 
 def test_structural_errors(tmp_path):

@@ -30,9 +30,11 @@ Fraction = Annotated[float, Field(gt=0, le=1)]
 
 
 class _Part(BaseModel):
-    """Base of every vehicle-file table: unknown fields are errors, values immutable."""
+    """Base of every vehicle-file table: unknown fields are errors, numbers must be finite
+    (TOML's inf and nan are rejected), values immutable."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, populate_by_name=True,
+                              allow_inf_nan=False)
 
 
 class MassProperties(_Part):
@@ -158,6 +160,8 @@ class Battery(_Part):
             raise ValueError("cutoff_voltage must be below max_voltage")
         if self.nominal_voltage > self.max_voltage:
             raise ValueError("nominal_voltage must not exceed max_voltage")
+        if self.soc_reserve >= self.initial_soc:
+            raise ValueError("soc_reserve must be below initial_soc (no usable energy)")
         return self
 
     @property

@@ -70,7 +70,8 @@ def group_model(vehicle: Vehicle, g: RotorGroup, file: object = None) -> GroupMo
             mc = size_motor(m.efficiency, m.nominal_voltage, m.no_load_current, omega_d,
                             p_d / omega_d)
         except ValueError as exc:
-            raise InputError(file or vehicle.name, f"rotors.{g.name}.motor",
+            index = next(k for k, r in enumerate(vehicle.rotors) if r.name == g.name)
+            raise InputError(file or vehicle.name, f"rotors[{index}].motor",
                              f"cannot size the motor: {exc}") from None
     return GroupModel(name=g.name, role=g.role, count=g.count, disc_area=g.disc_area,
                       figure_of_merit=g.figure_of_merit, pitch=g.pitch, omega_design=omega_d,
