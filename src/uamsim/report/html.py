@@ -316,6 +316,11 @@ def render_index(run: RunTables, u: DisplayUnits, written: list[WrittenFigure],
             "<div id='missions-wrap'><table id='missions'><thead></thead><tbody></tbody>"
             "</table></div><div style='flex:1;min-width:400px'><div id='profile-title'></div>"
             f"<div class='profiles'>{canvases}</div></div></div>")))
+    from uamsim.report.comparison import comparison_section  # imports this module
+
+    compared = comparison_section(run.run_dir)
+    if compared is not None:
+        sections.append(("comparison", "Comparison (uamsim compare)", compared))
     if replay:
         sections.append(("replay", "Traffic replay",
                          "<p><a href='replay.html'>Open the traffic replay</a> (replay.html in "
