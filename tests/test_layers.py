@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 from conftest import schedule_scenario
 
@@ -90,3 +91,35 @@ def test_strategic_plans_only_against_the_same_layer():
     assert one.flights.actual_departure.tolist()[1] >= 80_000 / 45.0 - 10.0
     assert two.flights.actual_departure.tolist() == [0.0, 0.0]
     assert one.los_events.empty and two.los_events.empty
+
+
+def test_layer_altitude_must_be_positive():
+    layers = [dict(TWO[0]), dict(TWO[1], altitude="0 ft")]
+    with pytest.raises(InputError) as err:
+        scenario_from_dict({"airspace": {"structure": "layers", "layers": layers}})
+    assert err.value.field == "airspace.layers[1].altitude"
+
+
+def test_layer_altitude_is_the_cruise_altitude_of_the_dilated_missions(tmp_path):
+    from rich.console import Console
+
+    from uamsim import pipeline
+
+    four = [{"heading_min": f"{a} deg", "heading_max": f"{a + 90} deg", "altitude": f"{h} ft"}
+            for a, h in [(0, 1000), (90, 1500), (180, 2000), (270, 2500)]]
+    sc = scenario_from_dict({
+        "seed": 7, "airspace": {"width": "20 km", "structure": "layers", "layers": four},
+        "traffic": {"level": {"n_agents": 10, "ramp_time": "600 s"},
+                    "stop": {"valid_flights": 20}}})
+    pipeline.run_pipeline(sc, tmp_path, ["traffic", "dilation"], Console(quiet=True))
+    fl = pd.read_parquet(tmp_path / "flights.parquet").set_index("flight_id")
+    seg = pd.read_parquet(tmp_path / "segments.parquet")
+    heading = np.degrees(np.arctan2(fl.destination_y - fl.origin_y,
+                                    fl.destination_x - fl.origin_x)) % 360.0
+    assert (fl.layer == (heading // 90).astype(int)).all()
+    feet = np.array([1000, 1500, 2000, 2500]) * 0.3048
+    cruise = seg[seg.segment == "cruise"]
+    assert len(cruise) > 0 and set(fl.loc[cruise.mission_id.unique(), "layer"]) == {0, 1, 2, 3}
+    want = feet[fl.loc[cruise.mission_id, "layer"].to_numpy()]
+    np.testing.assert_allclose(cruise.alt_start, want, atol=1e-6)
+    np.testing.assert_allclose(cruise.alt_end, want, atol=1e-6)

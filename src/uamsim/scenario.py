@@ -52,7 +52,7 @@ class Layer(Section):
 
     heading_min: Angle
     heading_max: Angle
-    altitude: Length
+    altitude: Length = Field(gt=0)  # the layer's cruise altitude (dilation), m AGL
 
 
 class Airspace(Section):
@@ -181,11 +181,11 @@ class StrategicOptions(Section):
 
     planner: str = "decoupled"  # decoupled | sipp | local
     max_ground_delay: Duration = Field(1800.0, ge=0)  # later departures are not tried: cancelled
-    max_time_factor: float = Field(2.0, ge=1.0)  # plan airborne time <= factor x ideal time
+    max_time_factor: float = Field(2.0, ge=1.0)  # lands <= max_ground_delay + factor x ideal
     reactive: bool = False  # fly traffic.avoidance on top of the plan (else the plan exactly)
     cell_size: Length | None = Field(None, gt=0)  # SIPP grid cell; default v_max * dt
     lookahead: Duration = Field(60.0, gt=0)  # local planner: velocity-obstacle horizon
-    max_expansions: int = Field(20_000, gt=0)  # SIPP: search nodes per departure time
+    max_expansions: int = Field(20_000, gt=0)  # SIPP: expanded search states per flight
 
     @field_validator("planner")
     @classmethod
