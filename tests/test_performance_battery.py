@@ -33,15 +33,24 @@ def flown(cora):
 
 
 def test_energy_integral_equals_energy_drop(flown, cora):
+    """Energy drop of each mission against the integral of V_oc I, with the current worked out
+    here from the terminal power by the Datta closed form (not the model's current column)."""
     _, res = flown
+    bat = cora.battery
+    e_max, r0 = bat.max_energy, bat.resistance
     for _, ts in res.timeseries.groupby("mission_id"):
         t = ts["t"].to_numpy()
+        p = ts["power"].to_numpy()
+        x = ts["soc"].to_numpy()
         drop = ts["energy"].iloc[0] - ts["energy"].iloc[-1]
+        voc = voc_by_hand(x, bat.max_voltage)
+        f = np.maximum(1 - np.exp(-20 * x) - np.exp(-20 * (1 - x)), 0.0)
+        r = r0 * (1 + 3600 * p / e_max * f)
+        i = (voc - np.sqrt(voc**2 - 4 * r * p)) / (2 * r)
         # stored energy falls at V_oc I = terminal power + I^2 R
-        p_int = voc_by_hand(ts["soc"].to_numpy(), cora.battery.max_voltage) * ts["current"]
-        assert np.trapezoid(p_int, t) == pytest.approx(drop, rel=0.005)
+        assert np.trapezoid(voc * i, t) == pytest.approx(drop, rel=0.005)
         # terminal power alone is less, by the resistive loss (a few per mille here)
-        p_term = np.trapezoid(ts["power"], t)
+        p_term = np.trapezoid(p, t)
         assert p_term < drop
         assert p_term == pytest.approx(drop, rel=0.03)
 

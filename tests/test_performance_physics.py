@@ -238,3 +238,29 @@ def test_motor_sizing_reproduces_design_point():
     assert 75.0 * 260.0 / (v * i) == pytest.approx(0.85, rel=1e-9)
     with pytest.raises(ValueError):
         size_motor(0.99, 375.0, 50.0, 260.0, 75.0)
+
+
+def test_hover_descent_power_vortex_ring_fit_by_hand(cora):
+    """Steady vertical descent at 300 ft/min, sea level: Leishman's empirical vortex-ring fit
+    (sec. 2.14) divided by kappa = 1.15, worked out here (the climb formula would give 4 %
+    less power, outside the tolerance); less power than hover."""
+    w = -300 * FT / 60
+    seg = pd.DataFrame([seg_row("hover_descent", 10.0, 15.0, 15.0, 0.0, 0.0, w, w)])
+    res = evaluate(seg, cora)
+    g = cora.lift_group
+    weight = cora.mass.takeoff * G
+    rho, _ = isa(15.0)
+    t = weight / g.count
+    area = math.pi * g.radius**2
+    vh = math.sqrt(t / (2 * rho * area))
+    x = w / vh
+    lam = (1.15 - 1.125 * x - 1.372 * x**2 - 1.718 * x**3 - 0.655 * x**4) / 1.15
+    p_shaft = t * (w + lam * vh) / g.figure_of_merit
+    rho_d, a_d = isa(g.design_altitude)
+    omega_d = g.design_tip_mach * a_d / g.radius
+    omega = omega_d * math.sqrt(t / (weight / (g.count - 1)) * rho_d / rho)
+    p_hand = g.count * motor_by_hand(g, weight, p_shaft, omega) + cora.loads.total
+    assert np.allclose(res.timeseries["power"], p_hand, rtol=0.02)
+    p_hover = g.count * motor_by_hand(g, weight, t * vh / g.figure_of_merit, omega)
+    assert (res.timeseries["power"] < p_hover).all()
+    assert 0.9 < lam < 1.2
