@@ -4,7 +4,9 @@ dt = 1 s, MVP, 5 km sensing, 500 m separation, the density of 1,000 agents in a 
 the square grows with N. Demand: 4N vertiports spread uniformly (so the density is uniform from
 the first step), access 'none', N agents created at t = 0 and each finished one replaced at once.
 Trajectories are recorded (they are the stage's output). Each N runs in its own process so that
-its peak memory (ru_maxrss) is its own.
+its peak memory (ru_maxrss) is its own. "x real" is simulated seconds per wall second; on a
+shared machine "x real/cpu" (per second of this process's CPU time) is the steadier figure.
+Steps per second = x real here, since dt = 1 s.
 
     python benchmarks/traffic_scaling.py            # N = 50, 1000, 10000, 100000
     python benchmarks/traffic_scaling.py --sizes 50 1000 --seconds 600
@@ -50,11 +52,12 @@ def one(n: int, seconds: float) -> dict:
                     "level": {"n_agents": n, "ramp_time": 0.0},
                     "stop": {"duration": seconds}}})
     sim = Simulation(sc)
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     result = sim.run()
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     return {"n": n, "side_km": side / 1000, "sim_seconds": result.t_end, "steps": result.steps,
-            "wall": wall, "rows": len(result.trajectories), "los": len(result.los_events),
+            "wall": wall, "cpu": cpu, "rows": len(result.trajectories),
+            "los": len(result.los_events),
             "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
 
 
@@ -69,8 +72,9 @@ def main() -> None:
         print(json.dumps(one(args.single, args.seconds)))
         return
     print(machine())
-    print(f"{'N':>7} {'square':>8} {'sim s':>6} {'wall s':>7} {'x real':>8} {'steps/s':>8}"
-          f" {'ms/step':>8} {'peak MB':>8} {'LoS':>6}")
+    print("dt = 1 s, MVP, sensing 5 km, separation 500 m, 0.4 agents per km^2")
+    print(f"{'N':>7} {'square':>8} {'sim s':>6} {'wall s':>7} {'cpu s':>7} {'x real':>8}"
+          f" {'x real/cpu':>10} {'ms/step':>8} {'peak MB':>8} {'LoS':>7}")
     rows = []
     for n in args.sizes:
         secs = args.seconds_100k if n >= 100_000 else args.seconds
@@ -79,9 +83,9 @@ def main() -> None:
         r = json.loads(out.stdout.strip().splitlines()[-1])
         rows.append(r)
         print(f"{n:>7} {r['side_km']:>6.0f}km {r['sim_seconds']:>6.0f} {r['wall']:>7.2f}"
-              f" {r['sim_seconds'] / r['wall']:>8.1f} {r['steps'] / r['wall']:>8.1f}"
-              f" {1000 * r['wall'] / r['steps']:>8.2f} {r['peak_mb']:>8.0f} {r['los']:>6}",
-              flush=True)
+              f" {r['cpu']:>7.2f} {r['sim_seconds'] / r['wall']:>8.1f}"
+              f" {r['sim_seconds'] / r['cpu']:>10.1f} {1000 * r['wall'] / r['steps']:>8.2f}"
+              f" {r['peak_mb']:>8.0f} {r['los']:>7}", flush=True)
     big = [r for r in rows if r["n"] >= 1000]
     if len(big) >= 2:
         x = np.log([r["n"] for r in big])
