@@ -234,6 +234,8 @@ def test_infeasibility_breakdown_counts(run) -> None:
     assert labels == ["Departure terminal", "Cruise"]
     total = sum(np.array([p.get_height() for p in c.patches]) for c in a2.containers)
     assert list(total) == [2, 1]
+    # each bar's total is written above it (a small count stays visible beside a large one)
+    assert [_gid(a2, f"segment-total-{i}").get_text() for i in range(2)] == ["2", "1"]
 
 
 def test_traffic_only_run_gets_the_traffic_figures(traffic_only) -> None:

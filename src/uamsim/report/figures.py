@@ -354,7 +354,7 @@ def infeasibility_breakdown(run: RunTables, u: DisplayUnits) -> Figure:
     for c in a1.containers:
         a1.bar_label(c, labels=[f"{int(v)}" if v else "" for v in c.datavalues],
                      label_type="center", color="white", fontsize=8)
-    a1.set_xticks(x, ["UTM alone", "with vehicle"])
+    a1.set_xticks(x, ["UTM\nalone", "UTM +\nvehicle"])
     a1.yaxis.set_major_locator(MaxNLocator(integer=True))
     a2.yaxis.set_major_locator(MaxNLocator(integer=True))
     a1.set_ylabel("Missions")
@@ -369,6 +369,12 @@ def infeasibility_breakdown(run: RunTables, u: DisplayUnits) -> Figure:
         a2.bar(xs, h, bottom=bottom, color=colors(i % 10), label=r, gid=f"reason-{i}")
         bottom += h
     if kinds:
+        # the total above each bar: a segment with a handful of failures next to one with
+        # hundreds would otherwise be an invisible sliver
+        for i, n in enumerate(bottom):
+            a2.text(xs[i], n, f"{int(n)}", ha="center", va="bottom", fontsize=8,
+                    gid=f"segment-total-{i}")
+        a2.set_ylim(0, bottom.max() * 1.12)
         a2.set_xticks(xs, [segment_label(k) for k in kinds], rotation=25, ha="right")
         a2.legend(title="reason", loc="upper right", fontsize=7)
     else:
