@@ -38,7 +38,11 @@ def _axial_lambda(x: np.ndarray) -> np.ndarray:
 
 
 def _glauert_lambda(x: np.ndarray, mu: np.ndarray) -> np.ndarray:
-    """Solve lam * sqrt(mu^2 + (x + lam)^2) = 1 by Newton from the right (x + lam > 0)."""
+    """Solve lam * sqrt(mu^2 + (x + lam)^2) = 1 by Newton from the right (x + lam > 0).
+
+    In descent with -x mu > 1 there is no root with x + lam > 0 (the rotor windmills: the
+    true root has x + lam < 0); lam is then held at -x, i.e. zero ideal power, which is what
+    shaft_power's clip at 0 gives for the true root too."""
     lam = np.maximum(1.0, 1.0 - x)
     for _ in range(_NEWTON_STEPS):  # fixed small count: vectorized over all points
         s = np.sqrt(mu**2 + (x + lam) ** 2)
