@@ -30,6 +30,8 @@ def test_evaluate_writes_tables_and_table2(tmp_path):
     res = CliRunner().invoke(app, ["evaluate", str(run)])
     assert res.exit_code == 0, res.output
     assert "paper Table 2" in res.output and "UTM simulator alone" in res.output
+    # the C-rate definition, with the Cora's capacity by hand: 90 kWh / 428.6 V = 210.0 Ah
+    assert "C-rate = battery current / nominal capacity 210.0 Ah" in res.output
     for name, schema in zip(OUTPUTS, (TIMESERIES, SEGMENT_RESULTS, MISSION_RESULTS),
                             strict=True):
         table = pq.read_table(run / name)

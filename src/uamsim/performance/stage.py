@@ -89,10 +89,19 @@ def run(sc: Scenario, run_dir: Path, console: Console) -> dict:
     segments: pd.DataFrame = read_table(run_dir / "segments.parquet")
     result = evaluate(segments, vehicle, sc.evaluation, source=run_dir / "segments.parquet")
     result.info["vehicle"] = vehicle.name
+    result.info["c_rate_definition"] = c_rate_definition(vehicle)
     write_result(result, run_dir)
     out = summary(result)
     main, split = table2(result)
     console.print(main)
     if split is not None:
         console.print(split)
+    console.print(f"C-rate = {result.info['c_rate_definition']}")
     return out
+
+
+def c_rate_definition(vehicle: Vehicle) -> str:
+    """How the C-rate columns are defined, with the vehicle's capacity."""
+    bat = vehicle.battery
+    return (f"battery current / nominal capacity {bat.capacity_ah:.1f} Ah "
+            f"(= {bat.max_energy / 3.6e6:.1f} kWh / {bat.nominal_voltage:.1f} V nominal)")
