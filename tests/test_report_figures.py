@@ -254,3 +254,21 @@ def test_metric_units_change_values_and_labels(run) -> None:
     assert "(m)" in ax.get_ylabel()
     assert "km/h" in [a for a in F.airspeed_profiles(run, u).axes if a.lines][0].get_ylabel()
 
+
+
+def test_profile_segment_codes_do_not_overlap(run) -> None:
+    import dataclasses
+
+    # a long mission: its hover and transition segments become slivers of the time axis
+    seg = run.segments.copy()
+    last = seg.groupby("mission_id")["seq"].transform("max") == seg["seq"]
+    seg.loc[last, "t_end"] += 20 * 3600.0
+    long = dataclasses.replace(run, segments=seg)
+    codes = set(F.SEGMENT_CODES.values())
+    axes = [a for a in F.altitude_profiles(long, U).axes if a.lines]
+    for ax, (mid, _) in zip(axes, F.profile_missions(long), strict=True):
+        m = seg[seg["mission_id"] == mid]
+        minutes = (m["t_end"].max() - m["t_start"].min()) / 60
+        x = np.array([t.get_position()[0] for t in ax.texts if t.get_text() in codes])
+        assert len(x) == m["segment"].nunique()  # every segment kind is labelled
+        assert np.diff(x).min() >= 0.028 * minutes - 1e-9  # 2.8 % of the mission apart

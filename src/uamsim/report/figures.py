@@ -102,6 +102,7 @@ def _profile_figure(run: RunTables, u: DisplayUnits, column: str, ylabel: str,
                 label=caption, gid=f"profile-{mid}")
         failed = stats.failed_seqs(mid, run.segment_results)
         spans = stats.segment_spans(mid, run.segments, run.timeseries)
+        labels: list[tuple[float, str]] = []
         for i, sp in enumerate(spans.itertuples()):
             a, b = (sp.t_start - t0) / 60.0, (sp.t_end - t0) / 60.0
             if int(sp.seq) in failed:
@@ -110,9 +111,16 @@ def _profile_figure(run: RunTables, u: DisplayUnits, column: str, ylabel: str,
                 ax.axvspan(a, b, color="0.92", lw=0, zorder=0)
             prev = spans["segment"].iloc[i - 1] if i else None
             if sp.segment != prev:
-                ax.text((a + b) / 2, 1.0, segment_code(sp.segment),
-                        transform=ax.get_xaxis_transform(), ha="center", va="bottom",
-                        fontsize=6.5, color="0.3", rotation=90)
+                labels.append(((a + b) / 2, segment_code(sp.segment)))
+        # short segments (hover, transition: ~0.2-0.5 min of a 20 min mission) would print
+        # their codes on top of each other: keep consecutive codes >= 2.8 % of the mission apart
+        gap = 0.028 * (spans["t_end"].max() - spans["t_start"].min()) / 60.0 if len(spans) else 0
+        last = -np.inf
+        for x, code in labels:
+            x = max(x, last + gap)
+            ax.text(x, 1.0, code, transform=ax.get_xaxis_transform(), ha="center",
+                    va="bottom", fontsize=6.5, color="0.3", rotation=90)
+            last = x
         ax.set_ylabel(ylabel)
         ax.set_title(caption, loc="left", pad=16)
         ax.set_xlim(left=0)
