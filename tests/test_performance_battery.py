@@ -177,3 +177,45 @@ def test_vectorized_battery_matches_sequential_integration(cora):
     drop_vec = ts["energy"].iloc[0] - ts["energy"].iloc[-1]
     assert drop_vec == pytest.approx(drop_seq, rel=1e-4)
     assert np.allclose(ts["energy"], e, rtol=1e-5)
+
+
+def _with_battery(vehicle, **changes):
+    return vehicle.model_copy(update={"battery": vehicle.battery.model_copy(update=changes)})
+
+
+def _one_segment(kind: str, dur: float, h: float, v: float) -> pd.DataFrame:
+    return pd.DataFrame([{
+        "mission_id": 0, "seq": 0, "segment": kind, "t_start": 0.0, "t_end": dur,
+        "alt_start": h, "alt_end": h, "speed_start": v, "speed_end": v, "vs_start": 0.0,
+        "vs_end": 0.0, "heading": 0.0, "distance": v * dur, "x_start": 0.0, "y_start": 0.0,
+        "x_end": v * dur, "y_end": 0.0, "flag": "", "note": ""}])
+
+
+def test_reserve_reached_in_long_cruise_at_the_hand_time(cora):
+    """110 mph level at 1500 ft draws about 67.3 kW (hand calculation in
+    test_performance_physics); 90 kWh down to the 20 % reserve is 72 kWh: about 3850 s,
+    a little less because of the resistive loss (under 1 % at 0.65 C)."""
+    seg = _one_segment("cruise", 5000.0, 1500 * 0.3048, 110 * MPH)
+    sr = evaluate(seg, cora, _cfg(200)).segment_results.iloc[0]
+    t_hand = 0.8 * 90 * 3.6e6 / 67.3e3
+    assert sr["reason"] == "soc_reserve"
+    assert 0.98 * t_hand <= sr["t_fail"] <= 1.005 * t_hand + 5000 / 199
+
+
+def test_c_rate_and_cutoff_limits_in_hover(cora):
+    """Hover at sea level, full battery: about 230 kW at about 497 V, i.e. about 463 A = 2.2 C
+    of 210 Ah (90 kWh / 428.6 V)."""
+    seg = _one_segment("hover_climb", 10.0, 0.0, 0.0)
+    low_c = evaluate(seg, _with_battery(cora, max_c_rate=2.0)).segment_results.iloc[0]
+    assert low_c["reason"] == "c_rate" and low_c["t_fail"] == 0.0
+    ok_c = evaluate(seg, _with_battery(cora, max_c_rate=2.5)).segment_results.iloc[0]
+    assert ok_c["feasible"]
+    cut = evaluate(seg, _with_battery(cora, cutoff_voltage=497.0)).segment_results.iloc[0]
+    assert cut["reason"] == "voltage"
+    assert evaluate(seg, _with_battery(cora, cutoff_voltage=490.0)).segment_results["feasible"][0]
+
+
+def _cfg(n: int):
+    from uamsim.scenario import EvaluationConfig
+
+    return EvaluationConfig(points_per_segment=n)
