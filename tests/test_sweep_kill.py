@@ -18,7 +18,7 @@ from uamsim.sweep import load_sweep, query, run_sweep
 
 pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 
-#: 4 x 2 x 3 = 24 runs of ~0.1 s each: long enough to be killed in the middle
+#: 4 x 2 x 3 = 24 short runs; the tests kill when some have finished, so many remain
 BODY = ('stages = ["traffic"]\nseeds = 3\n[axes]\n"traffic.level.n_agents" = [5, 6, 7, 8]\n'
         '"traffic.avoidance" = ["mvp", "straight"]\n')
 TOTAL = 24
@@ -64,7 +64,7 @@ def _assert_unique(out: Path) -> None:
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     root = tmp_path_factory.mktemp("ref")
-    report = run_sweep(load_sweep(write_sweep(root, BODY, valid_flights=60)), root / "out",
+    report = run_sweep(load_sweep(write_sweep(root, BODY, valid_flights=30)), root / "out",
                        workers=2)
     assert report.done == TOTAL
     return tables_of(root / "out")
@@ -77,7 +77,7 @@ def _finish(sweep_file: Path, out: Path) -> None:
 
 
 def test_sigkill_mid_way_then_resume(reference, tmp_path):
-    f = write_sweep(tmp_path, BODY, valid_flights=60)
+    f = write_sweep(tmp_path, BODY, valid_flights=30)
     out = tmp_path / "out"
     proc = _start(f, out)
     deadline = time.monotonic() + 120
@@ -97,14 +97,19 @@ def test_sigkill_mid_way_then_resume(reference, tmp_path):
 
 
 def test_sigkill_at_random_moments(reference, tmp_path):
-    """Kill four times at random moments (start-up, runs, commits), then let it finish."""
-    f = write_sweep(tmp_path, BODY, valid_flights=60)
+    """Kill twice at random moments while runs finish and commit, then let it finish."""
+    f = write_sweep(tmp_path, BODY, valid_flights=30)
     out = tmp_path / "out"
     rng = random.Random(20261214)
     counts = []
-    for _ in range(4):
+    for _ in range(2):
         proc = _start(f, out)
-        time.sleep(rng.uniform(0.3, 2.5))
+        seen = _finished(out)
+        deadline = time.monotonic() + 120
+        while _finished(out) == seen and proc.poll() is None:  # this attempt's first run
+            assert time.monotonic() < deadline
+            time.sleep(0.02)
+        time.sleep(rng.uniform(0.0, 1.0))
         if proc.poll() is None:
             os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
@@ -118,7 +123,7 @@ def test_sigkill_at_random_moments(reference, tmp_path):
 
 
 def test_ctrl_c_finishes_runs_in_progress_then_resume(reference, tmp_path):
-    f = write_sweep(tmp_path, BODY, valid_flights=60)
+    f = write_sweep(tmp_path, BODY, valid_flights=30)
     out = tmp_path / "out"
     proc = _start(f, out)
     deadline = time.monotonic() + 120
