@@ -110,3 +110,54 @@ def test_head_on_pair_keeps_separation(dt):
     pb = b.set_index(b.t.round(6)).loc[t, ["x", "y"]].to_numpy()
     assert np.hypot(*(pa - pb).T).min() >= 500.0
     assert (r.flights.actual_length > r.flights.ideal_length).all()  # they did deviate
+
+
+def _det(d, w) -> float:
+    return float(d[0] * w[1] - d[1] * w[0])
+
+
+def _slsqp(P, D, v_pref, r):
+    """Independent reference (scipy SLSQP, not the incremental programs): the least largest
+    violation t* of the half-planes inside |v| <= r; when t* <= 0, the permitted velocity
+    closest to v_pref. Returns (feasible, velocity or t*)."""
+    from scipy.optimize import minimize
+
+    disc = {"type": "ineq", "fun": lambda x: r * r - x[0] ** 2 - x[1] ** 2}
+    least = [disc] + [{"type": "ineq", "fun": lambda x, i=i: x[2] - _det(D[i], P[i] - x[:2])}
+                      for i in range(len(P))]
+    res = minimize(lambda x: x[2], np.array([0.0, 0.0, 1e3]), constraints=least,
+                   method="SLSQP", options={"ftol": 1e-12, "maxiter": 500})
+    if res.fun > 1e-6:
+        return False, res.fun
+    near = [disc] + [{"type": "ineq", "fun": lambda x, i=i: -_det(D[i], P[i] - x)}
+                     for i in range(len(P))]
+    res = minimize(lambda x: np.sum((x - v_pref) ** 2), np.zeros(2), constraints=near,
+                   method="SLSQP", options={"ftol": 1e-14, "maxiter": 500})
+    return True, res.x
+
+
+def test_batched_programs_match_an_independent_solver():
+    # random programs of up to 6 half-planes (some slots inactive), solved in one batch: the
+    # feasible ones must give the closest permitted velocity, the infeasible ones the least
+    # largest violation (RVO2's linearProgram3), both checked against SLSQP
+    rng = np.random.default_rng(0)
+    B, K, r = 60, 6, 3.0
+    ang = rng.uniform(0, 2 * np.pi, (B, K))
+    D = np.stack([np.cos(ang), np.sin(ang)], axis=2)
+    P = rng.uniform(-3, 3, (B, K, 2))
+    M = rng.random((B, K)) < 0.8
+    v_pref = rng.uniform(-5, 5, (B, 2))
+    out = solve_velocities(P, D, M, v_pref, r)
+    kinds = set()
+    for b in range(B):
+        idx = np.flatnonzero(M[b])
+        feasible, ref = _slsqp(P[b, idx], D[b, idx], v_pref[b], r)
+        worst = max([_det(D[b, i], P[b, i] - out[b]) for i in idx] + [0.0])
+        assert np.hypot(*out[b]) <= r + 1e-9
+        if feasible:
+            assert worst <= 1e-9
+            assert out[b] == pytest.approx(ref, abs=1e-4)
+        else:
+            assert worst == pytest.approx(ref, abs=1e-4)
+        kinds.add(feasible)
+    assert kinds == {True, False}  # both kinds of program were exercised
