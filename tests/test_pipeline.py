@@ -91,3 +91,18 @@ def test_failure_in_a_later_stage_keeps_earlier_tables(tmp_path, monkeypatch):
     assert not (tmp_path / "mission_results.parquet").exists()
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert "dilation" in summary and "evaluation" not in summary
+
+
+def test_rerunning_a_stage_removes_later_stale_outputs(paper_run, tmp_path):
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(paper_run, run)
+    res = CliRunner().invoke(app, ["dilate", str(run), "--seed", "99"])
+    assert res.exit_code == 0, res.output
+    assert (run / "segments.parquet").is_file() and (run / "flights.parquet").is_file()
+    for stale in ("timeseries.parquet", "segment_results.parquet", "mission_results.parquet",
+                  "report"):
+        assert not (run / stale).exists(), stale
+    summary = json.loads((run / "summary.json").read_text())
+    assert "evaluation" not in summary and "report" not in summary["timings"]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import importlib
 import json
+import shutil
 import time
 from pathlib import Path
 from types import ModuleType
@@ -28,6 +29,16 @@ STAGE_MODULES: dict[str, str] = {
     "report": "uamsim.report.stage",
 }
 ALL_STAGES: tuple[str, ...] = tuple(STAGE_MODULES)
+
+#: what each stage writes into a run directory; re-running a stage removes the later stages'
+#: outputs, which were made from the tables it replaces (a report of old missions is worse
+#: than none)
+STAGE_OUTPUTS: dict[str, tuple[str, ...]] = {
+    "traffic": ("flights.parquet", "trajectories.parquet", "los_events.parquet"),
+    "dilation": ("segments.parquet", "waypoints3d.parquet"),
+    "evaluation": ("timeseries.parquet", "segment_results.parquet", "mission_results.parquet"),
+    "report": ("report",),
+}
 
 
 def stage_module(name: str) -> ModuleType:
@@ -50,6 +61,7 @@ def run_pipeline(sc: Scenario, run_dir: Path, stages: list[str],
         summaries = json.loads(summary_path.read_text(encoding="utf-8"))
     summaries.update(scenario=sc.name, seed=sc.seed)
     summaries.setdefault("timings", {})
+    _remove_stale(run_dir, stages, summaries, console)
     for name, mod in modules:
         t0 = time.perf_counter()
         summaries[name] = mod.run(sc, run_dir, console)
@@ -57,6 +69,27 @@ def run_pipeline(sc: Scenario, run_dir: Path, stages: list[str],
         write_json(summaries, summary_path)  # after every stage: a later failure keeps it
     console.print(run_summary(summaries, run_dir))
     return summaries
+
+
+def _remove_stale(run_dir: Path, stages: list[str], summaries: dict[str, Any],
+                  console: Console) -> None:
+    """Remove the outputs (and summaries) of the stages after the last one being run."""
+    last = max(ALL_STAGES.index(name) for name in stages)
+    for later in ALL_STAGES[last + 1:]:
+        removed = []
+        for name in STAGE_OUTPUTS.get(later, ()):
+            path = run_dir / name
+            if path.is_dir():
+                shutil.rmtree(path)
+                removed.append(name)
+            elif path.exists():
+                path.unlink()
+                removed.append(name)
+        summaries.pop(later, None)
+        summaries["timings"].pop(later, None)
+        if removed:
+            console.print(f"removed the {later} stage's outputs ({', '.join(removed)}): they "
+                          "were made from the tables being replaced")
 
 
 def stages_from(first: str) -> list[str]:
