@@ -104,7 +104,8 @@ def _mvp_components(dpx: np.ndarray, dpy: np.ndarray, dvx: np.ndarray, dvy: np.n
         cy = np.where(head_on, dpx / dist * thr, cy)
         h = np.where(head_on, thr, h)
     far = dist > Rp
-    with np.errstate(invalid="ignore", divide="ignore"):
+    # near-coincident CPA times give huge corrections; the speed clamp bounds them
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         ang = np.arcsin(np.clip(Rp / dist, -1, 1)) - np.arcsin(np.clip(h / dist, -1, 1))
         needed = np.where(far, Rp / np.cos(ang) - h, np.where(tcpa > 0.0, Rp - h, 0.0))
         t_abs = np.abs(tcpa)
