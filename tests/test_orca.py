@@ -161,3 +161,51 @@ def test_batched_programs_match_an_independent_solver():
             assert worst == pytest.approx(ref, abs=1e-4)
         kinds.add(feasible)
     assert kinds == {True, False}  # both kinds of program were exercised
+
+
+def _in_vo(x, p, R, tau):
+    """Brute-force membership of relative velocities x (n, 2) in the truncated velocity
+    obstacle: some t in (0, tau] with |x t - p| < R (closest approach, clipped to tau)."""
+    xx = np.einsum("ij,ij->i", x, x)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = np.clip(np.where(xx > 0, x @ p / xx, 0.0), 0.0, tau)
+    return np.hypot(*(x * t[:, None] - p).T) < R
+
+
+@pytest.mark.parametrize("kind", ["random", "aimed", "slow"])
+def test_half_plane_is_the_nearest_way_out_of_a_brute_force_obstacle(kind):
+    # |u| must be the distance from v_rel to the boundary of VO^tau, found here on a grid of
+    # velocities by brute-force membership (no cone geometry); the ORCA line is perpendicular
+    # to u and permits the side of the obstacle's outward normal at v_rel + u
+    R, tau = 500.0, 250.0
+    rng = np.random.default_rng({"random": 1, "aimed": 2, "slow": 3}[kind])
+    seen_inside = set()
+    for _ in range(8):
+        d, a = rng.uniform(600, 6000), rng.uniform(0, 2 * np.pi)
+        los = np.array([np.cos(a), np.sin(a)])
+        p = d * los
+        vi = rng.uniform(-20, 20, 2)
+        if kind == "random":
+            vrel = rng.uniform(-45, 45, 2)
+        elif kind == "aimed":  # towards the intruder, fast enough to meet it within tau
+            vrel = rng.uniform(d / tau + 1, 45) * los + rng.uniform(-3, 3, 2)
+        else:  # towards it, near the cut-off disc (centre p / tau, radius R / tau)
+            vrel = (d / tau + rng.uniform(-1.5 * R / tau, 0.5 * R / tau)) * los
+        vo = vi + vrel
+        point, direction = orca_half_planes(p[None], vo[None], vi[None], R, tau, 10.0)
+        u = 2.0 * (point[0] - vo)
+        size = float(np.hypot(*u))
+        g = np.linspace(-size - 0.5, size + 0.5, 401)
+        h = g[1] - g[0]
+        grid = vrel + np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)
+        me = bool(_in_vo(vrel[None], p, R, tau)[0])
+        seen_inside.add(me)
+        other = grid[_in_vo(grid, p, R, tau) != me]
+        assert np.hypot(*(other - vrel).T).min() == pytest.approx(size, abs=1.5 * h)
+        assert abs(float(direction[0] @ u)) <= 1e-9 * max(1.0, size)
+        uh = u / size
+        outward = -uh if _in_vo((vrel + u + 1e-3 * uh)[None], p, R, tau)[0] else uh
+        assert permitted(point[0], direction[0], point[0] + 0.01 * outward)
+        assert not permitted(point[0], direction[0], point[0] - 0.01 * outward)
+    if kind == "aimed":
+        assert seen_inside == {True}  # on a collision course: inside the obstacle
