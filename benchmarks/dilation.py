@@ -9,8 +9,6 @@ machine. Run: ``python benchmarks/dilation.py [--missions N] [--samples K]``.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import resource
 import tempfile
 import time
@@ -19,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from machine import describe  # benchmarks/machine.py (scripts run from this folder)
 
 from uamsim.dilation import dilate, load_profile
 from uamsim.io import write_table
@@ -62,18 +61,6 @@ def synthetic(n_missions: int, n_samples: int, seed: int = 0) -> tuple[pd.DataFr
     return traj, flights
 
 
-def machine() -> str:
-    cpu = platform.processor() or "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{os.cpu_count()} CPUs ({cpu}), Python {platform.python_version()}"
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--missions", type=int, default=10_000)
@@ -98,7 +85,7 @@ def main() -> None:
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024  # KiB -> MiB on Linux
-    print(f"machine: {machine()}")
+    print(f"machine: {describe()}")
     print(f"input: {args.missions:,} trajectories x {args.samples} samples "
           f"({len(traj):,} rows)")
     print(f"output: {len(res.segments):,} segments ({res.summary['cruise_legs']:,} cruise legs),"

@@ -22,6 +22,7 @@ import time
 import tracemalloc
 from pathlib import Path
 
+from machine import cpu_model  # benchmarks/machine.py (scripts run from this folder)
 from rich.console import Console
 
 from uamsim.io import read_table
@@ -31,16 +32,6 @@ from uamsim.performance.synthetic import synthetic_missions
 from uamsim.pipeline import run_pipeline
 from uamsim.scenario import load_scenario
 from uamsim.vehicles import load_vehicle
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def best_of(k: int, fn):  # noqa: ANN001, ANN201

@@ -10,13 +10,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from machine import describe  # benchmarks/machine.py (scripts run from this folder)
 
 PAPER_SECONDS = 2 * 3600 + 28.21 * 60
 
@@ -25,9 +25,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
-    cpu = next((ln.split(":", 1)[1].strip() for ln in Path("/proc/cpuinfo").read_text()
-                .splitlines() if ln.startswith("model name")), platform.processor())
-    print(f"{platform.node()}: {os.cpu_count()} cores, {cpu}, Python {platform.python_version()}")
+    print(describe())
     rows = []
     for _ in range(args.repeat):
         with tempfile.TemporaryDirectory() as tmp:

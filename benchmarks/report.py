@@ -11,8 +11,6 @@ the mean JS draw time per frame. Run: ``python benchmarks/report.py [--repeat N]
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
 import tempfile
 import time
@@ -20,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from machine import describe  # benchmarks/machine.py (scripts run from this folder)
 from rich.console import Console
 
 from uamsim.pipeline import run_pipeline
@@ -31,19 +30,6 @@ from uamsim.scenario import load_scenario
 
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
-
-
-def machine() -> str:
-    cpu = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return (f"nproc = {os.cpu_count()}, {cpu}, Python {platform.python_version()}, "
-            f"load average {os.getloadavg()[0]:.1f}")
 
 
 def paper_report(repeat: int) -> None:
@@ -119,7 +105,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=3)
     args = ap.parse_args()
-    print(machine())
+    print(describe())
     paper_report(args.repeat)
     replay_1000()
 

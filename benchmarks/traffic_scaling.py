@@ -17,24 +17,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import platform
 import resource
 import subprocess
 import sys
 import time
 
 import numpy as np
-
-
-def machine() -> str:
-    cpu = "unknown CPU"
-    try:
-        with open("/proc/cpuinfo") as fh:
-            cpu = next(line.split(":", 1)[1].strip() for line in fh if "model name" in line)
-    except (OSError, StopIteration):
-        pass
-    return f"{platform.node()}: {os.cpu_count()} cores, {cpu}, Python {platform.python_version()}"
+from machine import describe  # benchmarks/machine.py (scripts run from this folder)
 
 
 def one(n: int, seconds: float) -> dict:
@@ -71,7 +60,7 @@ def main() -> None:
     if args.single:
         print(json.dumps(one(args.single, args.seconds)))
         return
-    print(machine())
+    print(describe())
     print("dt = 1 s, MVP, sensing 5 km, separation 500 m, 0.4 agents per km^2")
     print(f"{'N':>7} {'square':>8} {'sim s':>6} {'wall s':>7} {'cpu s':>7} {'x real':>8}"
           f" {'x real/cpu':>10} {'ms/step':>8} {'peak MB':>8} {'LoS':>7}")
