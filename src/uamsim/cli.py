@@ -49,6 +49,15 @@ def _scenario(scenario: str | None, seed: int | None):  # noqa: ANN202
     return sc
 
 
+def _run_scenario_file(run_dir: Path) -> Path:
+    """The resolved scenario of an existing run directory (missing: one-line error)."""
+    path = run_dir / "scenario.toml"
+    if not path.is_file():
+        raise InputError(path, None, "file not found (not a uamsim run directory: run "
+                         "`uamsim traffic` or `uamsim run` first)")
+    return path
+
+
 def _run_dir(out: Path | None, sc: Any) -> Path:
     return out if out is not None else Path("runs") / f"{sc.name}-seed{sc.seed}"
 
@@ -116,9 +125,7 @@ def evaluate(run_dir: RunDirArg, vehicle: VehicleOpt = None) -> None:
     from uamsim.pipeline import run_pipeline
     from uamsim.scenario import load_scenario
 
-    scenario_file = run_dir / "scenario.toml"
-    if not scenario_file.is_file():
-        raise InputError(scenario_file, None, "file not found (run the traffic stage first)")
+    scenario_file = _run_scenario_file(run_dir)
     read_table(run_dir / "segments.parquet")  # missing -> one line, before anything is written
     sc = load_scenario(scenario_file)
     if vehicle is not None:
@@ -137,9 +144,7 @@ def dilate(run_dir: RunDirArg, profile: ProfileOpt = None, seed: SeedOpt = None)
     from uamsim.resources import resolve
     from uamsim.scenario import load_scenario
 
-    scenario_file = run_dir / "scenario.toml"
-    if not scenario_file.is_file():
-        raise InputError(scenario_file, None, "file not found (run the traffic stage first)")
+    scenario_file = _run_scenario_file(run_dir)
     check_inputs(run_dir)
     sc = load_scenario(scenario_file)
     if profile is not None:
@@ -243,9 +248,7 @@ def report(run_dir: Annotated[Path, typer.Argument(help="Run directory (any stag
     from uamsim.report.tables import load_run
     from uamsim.scenario import load_scenario, validation_error
 
-    scenario_file = run_dir / "scenario.toml"
-    if not scenario_file.is_file():
-        raise InputError(scenario_file, None, "file not found (not a uamsim run directory)")
+    scenario_file = _run_scenario_file(run_dir)
     load_run(run_dir)  # unreadable or missing tables -> one line, before anything is written
     sc = load_scenario(scenario_file)
     if units is not None:
