@@ -65,7 +65,11 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
         from uamsim.scenario import scenario_from_dict
         from uamsim.sweep.spec import run_hash
 
-        pipeline.STAGE_MODULES.update(task["stage_modules"])  # the coordinator's registry
+        if any(pipeline.STAGE_MODULES.get(k) != v for k, v in task["stage_modules"].items()):
+            # the coordinator's registry (e.g. a plugin stage registered at run time), and the
+            # stage order derived from it
+            pipeline.STAGE_MODULES.update(task["stage_modules"])
+            pipeline.ALL_STAGES = tuple(pipeline.STAGE_MODULES)
         for module in task["stage_modules"].values():
             importlib.import_module(module)
         sc = scenario_from_dict(tomllib.loads(task["scenario_toml"]),
