@@ -192,12 +192,14 @@ def _one_segment(kind: str, dur: float, h: float, v: float) -> pd.DataFrame:
 
 
 def test_reserve_reached_in_long_cruise_at_the_hand_time(cora):
-    """110 mph level at 1500 ft draws about 67.3 kW (hand calculation in
-    test_performance_physics); 90 kWh down to the 20 % reserve is 72 kWh: about 3850 s,
-    a little less because of the resistive loss (under 1 % at 0.65 C)."""
+    """110 mph level at 1500 ft draws about 66.1 kW (hand calculation in
+    test_performance_physics; 67.3 kW before the propeller speed followed the advance ratio:
+    at the higher propeller speed the motor current and copper loss are lower); 90 kWh down
+    to the 20 % reserve is 72 kWh: about 3920 s, a little less because of the resistive loss
+    (under 1 % at 0.65 C)."""
     seg = _one_segment("cruise", 5000.0, 1500 * 0.3048, 110 * MPH)
     sr = evaluate(seg, cora, _cfg(200)).segment_results.iloc[0]
-    t_hand = 0.8 * 90 * 3.6e6 / 67.3e3
+    t_hand = 0.8 * 90 * 3.6e6 / 66.1e3
     assert sr["reason"] == "soc_reserve"
     assert 0.98 * t_hand <= sr["t_fail"] <= 1.005 * t_hand + 5000 / 199
 

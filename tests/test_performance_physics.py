@@ -108,13 +108,22 @@ def test_cruise_110mph_1500ft(cora):
     p_model_prop = float(propeller_power(np.array(drag), np.array(v), np.array(rho), area,
                                          prop.figure_of_merit))
     assert p_model_prop == pytest.approx(p_prop, rel=0.02)
-    # electrical power through the motor by hand (fixed pitch: omega ~ sqrt(T / rho))
+    # electrical power through the motor by hand; fixed-pitch propeller speed from
+    # blade-element theory, C_T = (sigma a/4)(lambda_0 - (V + v_i)/(Omega R)), constants from
+    # the design point and the design blade C_L (a = 2 pi), see test_performance_propeller
     rho_d, a_d = isa(prop.design_altitude)
-    omega_d = prop.design_tip_mach * a_d / prop.radius
-    omega = omega_d * math.sqrt(drag / prop.design_thrust * rho_d / rho)
+    tip_d = prop.design_tip_mach * a_d
+    vd, td = prop.design_speed, prop.design_thrust
+    vi_d = -vd / 2 + math.sqrt(vd**2 / 4 + td / (2 * rho_d * area))
+    ct_d = td / (rho_d * area * tip_d**2)
+    lam0 = (vd + vi_d) / tip_d + 2 * prop.design_blade_cl / (3 * 2 * math.pi)
+    slope = 3 * 2 * math.pi * ct_d / (2 * prop.design_blade_cl)
+    u, load = v + vi, drag / (rho * area)
+    omega = (u + math.sqrt(u**2 + 4 * lam0 * load / slope)) / (2 * lam0) / prop.radius
+    assert 125 < omega < 140   # the old constant-C_T model gave 93 rad/s
     p_elec = motor_by_hand(prop, weight, p_prop, omega) + cora.loads.total
     p_out = res.timeseries["power"].to_numpy()
-    assert np.allclose(p_out, p_elec, rtol=0.02)
+    assert np.allclose(p_out, p_elec, rtol=0.005)
     assert 50e3 <= p_out.mean() <= 110e3
     assert (res.timeseries["lift_throttle"] == 0).all()
     assert res.segment_results["feasible"].all()

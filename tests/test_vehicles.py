@@ -52,6 +52,9 @@ def test_user_file_by_path_and_base(tmp_path):
     (('takeoff = "2450 lb"', "takeoff = inf"), "mass.takeoff", "finite"),
     (("cd0 = 0.023", "cd0 = nan"), "wing.cd0", "finite"),
     (("initial_soc = 1.0", "initial_soc = 0.15"), "battery", "soc_reserve must be below"),
+    (("blade_cl_max = 1.4", "blade_cl_max = 0.6"), "rotors[1]", "must exceed design_blade_cl"),
+    (("design_blade_cl = 0.7", "design_blade_cl = 0"), "rotors[1].design_blade_cl",
+     "greater than 0"),
 ])
 def test_bad_file_names_file_field_problem(tmp_path, edit, field, words):
     old, new = edit

@@ -115,7 +115,8 @@ class RotorGroup(_Part):
     #: ideal (momentum-theory) power / shaft power: hover figure of merit for a lift rotor,
     #: efficiency relative to the ideal actuator disc for a propeller
     figure_of_merit: Fraction
-    #: fixed: rotor speed set by thrust at the design thrust coefficient; variable: constant
+    #: fixed: rotor speed set by thrust (lift group: at the design thrust coefficient; forward
+    #: group: blade-element thrust coefficient falling with advance ratio); variable: constant
     #: design speed, thrust set by blade pitch
     pitch: Literal["fixed", "variable"] = "fixed"
     design_tip_mach: float = Field(gt=0, lt=1)
@@ -124,6 +125,12 @@ class RotorGroup(_Part):
     design_thrust: Force | None = Field(None, gt=0)   # per rotor
     #: if design_thrust is not given: weight / (count - design_rotors_out) per rotor
     design_rotors_out: int = Field(0, ge=0)
+    #: forward group with fixed pitch only (blade-element speed model, performance/propeller.py):
+    #: blade lift coefficient at the design point, uniform along the blade (SUAVE's
+    #: propeller_design input design_Cl, 0.7 for the Cora); it fixes the zero-thrust advance ratio
+    design_blade_cl: float = Field(0.7, gt=0)
+    #: blade lift coefficient at stall: thrust coefficient capped at C_T,d C_L,max / C_L,d
+    blade_cl_max: float = Field(1.4, gt=0)
     motor: Motor
 
     @property
@@ -134,6 +141,8 @@ class RotorGroup(_Part):
     def _design(self) -> RotorGroup:
         if self.design_thrust is None and self.design_rotors_out >= self.count:
             raise ValueError("design_rotors_out must be less than count")
+        if self.blade_cl_max <= self.design_blade_cl:
+            raise ValueError("blade_cl_max must exceed design_blade_cl")
         return self
 
 

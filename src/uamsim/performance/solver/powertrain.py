@@ -4,6 +4,12 @@ Each group's design point is its design thrust per rotor at its design axial spe
 altitude (ISA) and its design tip Mach number; the design shaft power comes from the same
 momentum model used in flight (rotor.shaft_power), and motors without Kv and R are sized
 there (motor.size_motor). A group whose motor cannot be sized is an InputError.
+
+Rotor speed in flight: variable pitch, the design speed; fixed-pitch lift rotors, the design
+thrust coefficient (rotor.rotor_speed); a fixed-pitch forward propeller, the blade-element
+thrust coefficient that falls with advance ratio (propeller.propeller_speed), its constants
+fixed by the same design point and the file's design_blade_cl. Both speed models pass through
+the design point, so the motor sizing does not depend on which one is used.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ import numpy as np
 from uamsim.errors import InputError
 from uamsim.performance import atmosphere
 from uamsim.performance.motor import MotorConstants, operating_point, size_motor
+from uamsim.performance.propeller import FixedPitchBlade, fixed_pitch_blade, propeller_speed
 from uamsim.performance.rotor import rotor_speed, shaft_power
 from uamsim.vehicles.model import RotorGroup, Vehicle
 
@@ -33,6 +40,14 @@ class GroupModel:
     power_design: float       # W shaft per rotor
     motor: MotorConstants
     esc_efficiency: float
+    blade: FixedPitchBlade | None = None   # fixed-pitch forward propeller only
+
+    def speed(self, thrust: np.ndarray, rho: np.ndarray, v_perp: np.ndarray) -> np.ndarray:
+        """Rotor speed (rad/s) for a thrust per rotor (> 0), density and axial speed."""
+        if self.blade is not None:
+            return propeller_speed(thrust, v_perp, rho, self.blade)
+        return rotor_speed(thrust, rho, self.pitch, self.omega_design, self.thrust_design,
+                           self.rho_design)
 
     def electric(self, thrust_total: np.ndarray, rho: np.ndarray, v_perp: np.ndarray,
                  v_par: np.ndarray | float = 0.0) -> tuple[np.ndarray, np.ndarray]:
@@ -44,8 +59,7 @@ class GroupModel:
         r = rho.ravel()[on]
         p = shaft_power(t, r, self.disc_area, self.figure_of_merit, v_perp.ravel()[on],
                         v_par.ravel()[on])
-        omega = rotor_speed(t, r, self.pitch, self.omega_design, self.thrust_design,
-                            self.rho_design)
+        omega = self.speed(t, r, v_perp.ravel()[on])
         torque = p / omega
         i, vm = operating_point(self.motor, omega, torque)
         power, volts = np.zeros(thrust_total.size), np.zeros(thrust_total.size)
@@ -73,10 +87,14 @@ def group_model(vehicle: Vehicle, g: RotorGroup, file: object = None) -> GroupMo
             index = next(k for k, r in enumerate(vehicle.rotors) if r.name == g.name)
             raise InputError(file or vehicle.name, f"rotors[{index}].motor",
                              f"cannot size the motor: {exc}") from None
+    blade = None
+    if g.role == "forward" and g.pitch == "fixed":
+        blade = fixed_pitch_blade(t_d, g.design_speed, rho_d, omega_d, g.radius,
+                                  g.design_blade_cl, g.blade_cl_max)
     return GroupModel(name=g.name, role=g.role, count=g.count, disc_area=g.disc_area,
                       figure_of_merit=g.figure_of_merit, pitch=g.pitch, omega_design=omega_d,
                       thrust_design=t_d, rho_design=rho_d, power_design=p_d, motor=mc,
-                      esc_efficiency=m.esc_efficiency)
+                      esc_efficiency=m.esc_efficiency, blade=blade)
 
 
 @dataclass(frozen=True)
