@@ -74,8 +74,9 @@ def run_pipeline(sc: Scenario, run_dir: Path, stages: list[str],
 def _remove_stale(run_dir: Path, stages: list[str], summaries: dict[str, Any],
                   console: Console) -> None:
     """Remove the outputs (and summaries) of the stages after the last one being run."""
-    last = max(ALL_STAGES.index(name) for name in stages)
-    for later in ALL_STAGES[last + 1:]:
+    order = list(STAGE_MODULES)  # as registered now (tests and sweeps may add stages)
+    last = max(order.index(name) for name in stages)
+    for later in order[last + 1:]:
         removed = []
         for name in STAGE_OUTPUTS.get(later, ()):
             path = run_dir / name
