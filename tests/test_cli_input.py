@@ -78,3 +78,79 @@ def test_good_scenario_writes_run(tmp_path):
         assert (out / name).is_file()
     assert "seed = 4" in (out / "scenario.toml").read_text()
     assert not list(out.glob(".*.tmp"))
+
+
+# more bad input, in-process (typer's CliRunner; stderr separate): each case is a whole
+# scenario file, the field the line must name and the words of the problem
+WHOLE_FILES = {
+    "zero_agents": ("[traffic.level]\nn_agents = 0\n", "traffic.level.n_agents", "greater than 0"),
+    "negative_width": ('[airspace]\nwidth = "-5 km"\n', "airspace.width", "greater than 0"),
+    "unknown_section": ("[weather]\nwind = 3\n", "weather", "unknown field"),
+    "infinite_speed": ("[traffic]\nv_max = inf\n", "traffic.v_max", "finite"),
+    "nan_rate": ('[traffic.level]\nmode = "poisson"\ndepartures_per_hour = nan\n',
+                 "traffic.level.departures_per_hour", "finite"),
+    "demand_too_short": ('[airspace]\nwidth = "1 km"\n[demand]\nmin_distance = "2 km"\n',
+                         "demand.min_distance", "farther apart than 2000 m"),
+    "vertiports_too_close": ('[demand]\nmodel = "vertiports"\nvertiports = [{name = "a", x = 0, '
+                             'y = 0}, {name = "b", x = 300, y = 0}]\n', "demand.min_distance",
+                             "farthest possible pair is 300 m apart"),
+}
+
+
+def invoke(*args: str):  # noqa: ANN201
+    from typer.testing import CliRunner
+
+    from uamsim.cli import app
+
+    return CliRunner().invoke(app, list(args))
+
+
+def assert_one_line_error(res, *words: str) -> None:
+    assert res.exit_code == 2, (res.stdout, res.stderr)
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1, res.stderr
+    for word in words:
+        assert word in lines[0], lines[0]
+    assert res.exception is None or isinstance(res.exception, SystemExit)
+
+
+@pytest.mark.parametrize("case", sorted(WHOLE_FILES))
+def test_bad_whole_scenario_file(tmp_path, case):
+    text, field, problem = WHOLE_FILES[case]
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    out = tmp_path / "run"
+    assert_one_line_error(invoke("traffic", str(path), "-o", str(out)), str(path), field, problem)
+    assert not out.exists()
+
+
+def test_vertiport_csv_bad_row(tmp_path):
+    (tmp_path / "ports.csv").write_text("name,x,y\nA,0,0\nB,5 km,0\nC,north,3000\n")
+    path = tmp_path / "s.toml"
+    path.write_text('[demand]\nmodel = "vertiports"\nvertiports_file = "ports.csv"\n')
+    out = tmp_path / "run"
+    res = invoke("traffic", str(path), "-o", str(out))
+    assert_one_line_error(res, "ports.csv", "line 4: x", "cannot read 'north'")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("command", [["traffic"], ["run"], ["run", "--from", "traffic"]])
+def test_negative_seed(tmp_path, command):
+    out = tmp_path / "run"
+    if "--from" in command:  # an existing run directory: its scenario is re-read
+        out.mkdir()
+        (out / "scenario.toml").write_text('name = "x"\n')
+    res = invoke(*command, "-o", str(out), "--seed", "-1")
+    assert_one_line_error(res, "--seed", "must be >= 0")
+    if "--from" in command:
+        assert [p.name for p in out.iterdir()] == ["scenario.toml"]
+    else:
+        assert not out.exists()
+
+
+def test_scenario_is_a_directory(tmp_path):
+    (tmp_path / "sc.toml").mkdir()
+    out = tmp_path / "run"
+    res = invoke("traffic", str(tmp_path / "sc.toml"), "-o", str(out))
+    assert_one_line_error(res, "sc.toml", "is a directory")
+    assert not out.exists()

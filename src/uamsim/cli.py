@@ -41,7 +41,11 @@ def guarded(fn: Callable[..., Any]) -> Callable[..., Any]:
 def _scenario(scenario: str | None, seed: int | None):  # noqa: ANN202
     from uamsim.scenario import load_scenario
 
-    sc = load_scenario(scenario)
+    return _with_seed(load_scenario(scenario), seed)
+
+
+def _with_seed(sc: Any, seed: int | None) -> Any:
+    """``sc`` with the --seed override applied (a negative seed: one-line error)."""
     if seed is not None:
         if seed < 0:
             raise InputError("--seed", None, "must be >= 0")
@@ -98,9 +102,7 @@ def run(scenario: ScenarioArg = None, out: OutOpt = None, seed: SeedOpt = None,
         resolved = out / "scenario.toml"
         if scenario is None and not resolved.is_file():
             raise InputError(resolved, None, "file not found (not a run directory?)")
-        sc = load_scenario(scenario if scenario is not None else resolved)
-        if seed is not None:
-            sc.seed = seed
+        sc = _with_seed(load_scenario(scenario if scenario is not None else resolved), seed)
     else:
         sc = _scenario(scenario, seed)
     if vehicle is not None:

@@ -32,6 +32,9 @@ def resolve(kind: str, name_or_path: str | Path, *, base: Path | None = None,
     for cand in candidates:
         if cand.is_file():
             return cand
+    for cand in candidates:
+        if cand.is_dir():
+            raise InputError(cand, field, "is a directory, not a file")
     packaged = data_dir(kind) / f"{text}.toml"
     if packaged.is_file():
         return packaged

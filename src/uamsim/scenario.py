@@ -35,9 +35,10 @@ Angle = units.quantity("angle")
 
 
 class Section(BaseModel):
-    """Base of every scenario section: unknown fields are errors, assignments re-validated."""
+    """Base of every scenario section: unknown fields are errors, assignments re-validated,
+    numbers must be finite (TOML's ``inf`` and ``nan`` are not lengths, speeds or rates)."""
 
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, allow_inf_nan=False)
 
 
 class Vertiport(Section):

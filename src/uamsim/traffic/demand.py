@@ -69,6 +69,28 @@ def _perimeter(sc: Scenario, u1: np.ndarray,
     return orig, dest, t > 0
 
 
+def check_demand(sc: Scenario) -> None:
+    """InputError (before anything is written) when the demand cannot make a flight: no
+    origin/destination pair farther apart than ``demand.min_distance``, or the first flights'
+    draws (made exactly as the run makes them) all rejected."""
+    dem = sc.demand
+    if dem.model == "perimeter":
+        span = float(np.hypot(sc.airspace.width, sc.airspace.height))  # corner to corner
+    elif dem.model == "vertiports":
+        xy, _ = _port_arrays(dem.vertiports)
+        span = 0.0
+        for s in range(0, len(xy), 512):  # blocks of ports (a one-off check, not a hot path)
+            gap = xy[s:s + 512, None, :] - xy[None, :, :]
+            span = max(span, float(np.sqrt(np.einsum("ijk,ijk->ij", gap, gap).max())))
+    else:
+        return
+    if span <= dem.min_distance:
+        raise InputError(sc.source, "demand.min_distance",
+                         f"no origin/destination pair is farther apart than {dem.min_distance:g} m"
+                         f" (the farthest possible pair is {span:g} m apart)")
+    draw_od(sc, np.arange(64))
+
+
 _PORTS: dict[int, tuple[list, np.ndarray, np.ndarray]] = {}
 
 

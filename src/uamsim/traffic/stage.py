@@ -12,6 +12,7 @@ from uamsim.io import write_table
 from uamsim.scenario import Scenario
 from uamsim.schemas import FLIGHTS, LOS_EVENTS, TRAJECTORIES, conform
 from uamsim.traffic import registry
+from uamsim.traffic.demand import check_demand
 from uamsim.traffic.simulator import TrafficResult, simulate
 
 METRIC_LABELS = {
@@ -40,7 +41,8 @@ PLANNED_METRIC_LABELS = {
 
 
 def check(sc: Scenario) -> None:
-    """Everything the traffic stage needs is in the validated scenario."""
+    """What the validated scenario cannot rule out alone: a demand that makes no flight."""
+    check_demand(sc)
 
 
 def metrics_table(metrics: dict, title: str = "Traffic (valid flights)",
