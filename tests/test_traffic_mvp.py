@@ -26,8 +26,8 @@ def hand_mvp(po, vd, pi, vi, R=R, thr=10.0):
     if h >= R:
         return (0.0, 0.0)
     d = math.hypot(dpx, dpy)
-    if h <= thr:
-        cx, cy, h = -dpy / d * thr, dpx / d * thr, thr
+    if h <= thr:  # dp rotated by -90 degrees, as the original simulator does
+        cx, cy, h = dpy / d * thr, -dpx / d * thr, thr
     Rp = 1.1 * R
     if d > Rp:
         mag = Rp / math.cos(math.asin(Rp / d) - math.asin(h / d)) - h
@@ -49,14 +49,15 @@ def resolve(pos, vel, vd, params=P):
 def test_head_on_hand_calculation():
     po, vd, pi, vi = (0.0, 0.0), (45.0, 0.0), (4000.0, 0.0), (-45.0, 0.0)
     dvx, dvy = hand_mvp(po, vd, pi, vi)
-    # t_cpa = 4000/90 s, miss distance 0 -> 10 m to the left of the line of sight
+    # t_cpa = 4000/90 s, miss distance 0 -> 10 m to the left of the ownship's line of sight
+    # (+y for an ownship flying +x), as the original simulator turns head-on pairs
     Rp, d, t = 550.0, 4000.0, 4000.0 / 90.0
     mag = Rp / math.cos(math.asin(Rp / d) - math.asin(10.0 / d)) - 10.0
-    assert (dvx, dvy) == pytest.approx((0.0, -mag / t), rel=1e-12)
+    assert (dvx, dvy) == pytest.approx((0.0, mag / t), rel=1e-12)
     v = resolve([po, pi], [vd, vi], [vd, vi])
-    assert v[0] == pytest.approx((45.0 + dvx, dvy), rel=1e-9)
-    # the intruder turns the mirror way: the pair separates symmetrically
-    assert v[1] == pytest.approx((-45.0, -dvy), rel=1e-9)
+    assert v[0] == pytest.approx((45.0, mag / t), rel=1e-9)
+    # the intruder (flying -x) turns to its own left (-y): the pair separates symmetrically
+    assert v[1] == pytest.approx((-45.0, -mag / t), rel=1e-9)
 
 
 def test_crossing_at_90_degrees_hand_calculation():

@@ -47,8 +47,9 @@ def mvp_pair_corrections(dp: np.ndarray, dv: np.ndarray,
     shared/reference/utm_simulator.md. ``dp = p_own - p_intr``, ``dv = vd_own - v_intr``
     ((m, 2) arrays). The closest point of approach (CPA) is computed for straight-line motion;
     the ownship is pushed along the CPA miss vector just enough for the miss distance to reach
-    1.1 R. Head-on encounters (miss distance <= threshold) are pushed to the left of the line of
-    sight, so both agents of a symmetric pair turn the same way relative to themselves.
+    1.1 R. Head-on encounters (miss distance <= threshold) get a miss vector of that length
+    along dp rotated by -90 degrees, as in the original simulator: the ownship is pushed to the
+    left of its line of sight to the intruder, so both agents of a head-on pair turn left.
     Options (off in the original): ``lookahead`` ignores CPAs further ahead than it;
     ``ignore_past_cpa`` ignores intruders whose CPA is already past.
     """
@@ -99,9 +100,9 @@ def _mvp_components(dpx: np.ndarray, dpy: np.ndarray, dvx: np.ndarray, dvy: np.n
     thr = params.head_on_threshold
     head_on = h <= thr
     if head_on.any():
-        # 'thr' metres perpendicular to the line of sight, always rotated +90 degrees
-        cx = np.where(head_on, -dpy / dist * thr, cx)
-        cy = np.where(head_on, dpx / dist * thr, cy)
+        # 'thr' metres perpendicular to the line of sight: dp rotated by -90 degrees
+        cx = np.where(head_on, dpy / dist * thr, cx)
+        cy = np.where(head_on, -dpx / dist * thr, cy)
         h = np.where(head_on, thr, h)
     far = dist > Rp
     # near-coincident CPA times give huge corrections; the speed clamp bounds them
