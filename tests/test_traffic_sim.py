@@ -176,3 +176,48 @@ def test_paper_scenario_mvp_vs_straight():
     sc.traffic.avoidance = "straight"
     straight = simulate(sc)
     assert straight.metrics["los_per_flight_hour"] > 5 * mvp.metrics["los_per_flight_hour"]
+
+
+def test_t0_valid_and_stop_rule_from_the_tables():
+    # recomputed from the output tables alone: t0 is when the last agent created at or before
+    # t_density leaves; valid <=> desired departure >= t0; the run stops at the first step at
+    # whose end the requested number of valid flights has been removed
+    sc = make_scenario(seed=3, airspace={"width": "20 km"}, traffic={
+        "level": {"n_agents": 12}, "stop": {"valid_flights": 30}})
+    r = simulate(sc)
+    f, dt = r.flights, sc.traffic.dt
+    # removal time = the sample before the appended destination point
+    removed = r.trajectories.groupby("flight_id").t.apply(
+        lambda t: t.iloc[-2] if len(t) > 1 else np.nan)
+    fin = f[f.status == "finished"]
+    rem = fin.flight_id.map(removed)
+    old = f.desired_departure <= r.t_density
+    assert f[old].status.eq("finished").all()
+    assert r.t0 == pytest.approx(rem[fin.flight_id.isin(f[old].flight_id)].max())
+    assert r.t0 > r.t_density
+    assert (f.valid == (f.desired_departure >= r.t0)).all()
+    valid_removed = rem[fin.valid].to_numpy()
+    assert (valid_removed <= r.t_end + 1e-9).sum() == 30
+    assert (valid_removed <= r.t_end - dt + 1e-9).sum() < 30
+    # ramp-up: until t_density every creation is on the ramp schedule or replaces a removal
+    interval = 1570.0 / 12
+    early = f[f.desired_departure < r.t_density].desired_departure.to_numpy()
+    on_ramp = np.isin(early, np.ceil(np.arange(12) * interval / dt) * dt)
+    replaces = np.isin(early, rem.to_numpy())
+    assert (on_ramp | replaces).all()
+
+
+def test_poisson_departures_are_a_poisson_process():
+    # exponential gaps, the first one included (no departure forced at t = 0): over many seeds
+    # the first desired departure has mean 1 / rate and no mass at 0
+    rate = 360.0  # per hour: mean gap 10 s
+    firsts = []
+    for seed in range(40):
+        sc = make_scenario(seed=seed, airspace={"width": "20 km"}, traffic={
+            "access": "none", "level": {"mode": "poisson", "departures_per_hour": rate},
+            "stop": {"duration": 60.0}, "record_trajectories": False})
+        firsts.append(simulate(sc).flights.desired_departure.min())
+    firsts = np.array(firsts)
+    assert (firsts > 0).all()
+    # mean of 40 exponentials of mean 10 s: standard error 1.6 s
+    assert 10.0 - 5.0 < firsts.mean() < 10.0 + 5.0

@@ -132,7 +132,9 @@ class Simulation:
         self._next_request = 0
         self._old_left = -1  # agents created before t_density still in the system
         self.valid_finished = 0
-        self._next_poisson = 0.0
+        # Poisson departures: the first one an exponential gap after t = 0, like every other
+        self._next_poisson = (self.rng.exponential(3600.0 / tr.level.departures_per_hour)
+                              if tr.level.mode == "poisson" else 0.0)
 
     # ---------------------------------------------------------------- demand
     def _create(self, k: int, desired: np.ndarray) -> None:
