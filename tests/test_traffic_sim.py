@@ -221,3 +221,14 @@ def test_poisson_departures_are_a_poisson_process():
     assert (firsts > 0).all()
     # mean of 40 exponentials of mean 10 s: standard error 1.6 s
     assert 10.0 - 5.0 < firsts.mean() < 10.0 + 5.0
+
+
+def test_vertiport_diameter_against_brute_force():
+    from uamsim.traffic.demand import _diameter
+
+    rng = np.random.default_rng(1)
+    line = np.stack([np.linspace(0, 1e3, 40), np.linspace(0, 2e3, 40)], 1)[rng.permutation(40)]
+    for pts in (rng.uniform(0, 1e4, (300, 2)), rng.uniform(0, 1e4, (3, 2)), line,
+                np.zeros((5, 2))):
+        gap = pts[:, None, :] - pts[None, :, :]
+        assert _diameter(pts) == pytest.approx(np.sqrt((gap ** 2).sum(-1)).max(), abs=1e-9)

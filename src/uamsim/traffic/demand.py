@@ -77,11 +77,7 @@ def check_demand(sc: Scenario) -> None:
     if dem.model == "perimeter":
         span = float(np.hypot(sc.airspace.width, sc.airspace.height))  # corner to corner
     elif dem.model == "vertiports":
-        xy, _ = _port_arrays(dem.vertiports)
-        span = 0.0
-        for s in range(0, len(xy), 512):  # blocks of ports (a one-off check, not a hot path)
-            gap = xy[s:s + 512, None, :] - xy[None, :, :]
-            span = max(span, float(np.sqrt(np.einsum("ijk,ijk->ij", gap, gap).max())))
+        span = _diameter(_port_arrays(dem.vertiports)[0])
     else:
         return
     if span <= dem.min_distance:
@@ -89,6 +85,22 @@ def check_demand(sc: Scenario) -> None:
                          f"no origin/destination pair is farther apart than {dem.min_distance:g} m"
                          f" (the farthest possible pair is {span:g} m apart)")
     draw_od(sc, np.arange(64))
+
+
+def _diameter(xy: np.ndarray) -> float:
+    """Largest distance between two of the points: the farthest pair lies on the convex hull
+    (collinear points: the lexicographic extremes), so the pairwise check stays small."""
+    from scipy.spatial import ConvexHull, QhullError
+
+    pts = np.unique(xy, axis=0)
+    if len(pts) < 2:
+        return 0.0
+    try:
+        pts = pts[ConvexHull(pts).vertices] if len(pts) > 3 else pts
+    except QhullError:  # all on one line
+        pts = pts[[0, -1]]  # np.unique sorts lexicographically: the two ends of the line
+    gap = pts[:, None, :] - pts[None, :, :]
+    return float(np.sqrt(np.einsum("ijk,ijk->ij", gap, gap).max()))
 
 
 _PORTS: dict[int, tuple[list, np.ndarray, np.ndarray]] = {}
