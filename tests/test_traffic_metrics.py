@@ -44,6 +44,19 @@ def test_metrics_by_hand():
     assert m["ground_delay_mean"] == pytest.approx(60.0)
     assert (m["finished"], m["valid_finished"], m["airborne_at_end"],
             m["grounded_at_end"]) == (2, 1, 1, 1)
+    # the reference's throughput ends at the last removal (before the extrapolated arrival)
+    m = traffic_metrics(flights_table(), los, min_separation=500.0, nmac_distance=152.4,
+                        v_max=45.0, t0=100.0, t_end=2000.0, last_removal=1940.0)
+    assert m["throughput_per_min"] == pytest.approx(60.0 / 1840.0)
+
+
+def test_throughput_ends_at_removal_through_the_simulator():
+    # one flight of 50 km at 45 m/s, dt = 1 s, goal tolerance 1000 m: removed at the first step
+    # with 50000 - 45 t < 1000, t = 1089 s (arrival extrapolated to 50000 / 45 = 1111.1 s)
+    f = [dict(origin_x=0, origin_y=0, destination_x=30_000, destination_y=40_000)]
+    r = simulate(schedule_scenario(f, traffic={"goal_tolerance": 1000.0}))
+    assert r.flights.arrival.iloc[0] == pytest.approx(50_000 / 45.0)
+    assert r.metrics["throughput_per_min"] == pytest.approx(60.0 / 1089.0)
 
 
 def test_step_los_closed_form():

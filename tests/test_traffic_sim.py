@@ -28,9 +28,10 @@ def min_distance(traj: pd.DataFrame, a: int, b: int) -> float:
 
 @pytest.mark.parametrize("flights", [HEAD_ON, CROSSING], ids=["head_on", "crossing"])
 def test_mvp_keeps_separation(flights):
-    # Tolerance: MVP is evaluated once per step and aims at 1.1 R, so the miss distance can
-    # undershoot R by at most what the relative motion does within one step of dt = 1 s
-    # after the last correction (2 v_max dt = 90 m); we allow 10 % of R (50 m).
+    # Tolerance: MVP aims the miss distance at R' = 1.1 R = 550 m from each step's snapshot and
+    # the velocity is then held for the step, so the achieved miss can fall short of R' by at
+    # most the relative distance flown in one step after the last correction (2 v_max dt =
+    # 90 m at dt = 1 s): R' - 90 m = 460 m, so we require 0.9 R = 450 m.
     sc = schedule_scenario(flights, traffic={"avoidance": "mvp"})
     r = simulate(sc)
     assert (r.flights.status == "finished").all()

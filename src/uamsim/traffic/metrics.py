@@ -5,7 +5,9 @@ Definitions follow Ramee & Mavris (SciTech 2021), shared/reference/utm_simulator
 - NMAC: an LoS episode with d_min <= nmac_distance (152.4 m = 500 ft by default).
 - Rates per flight hour divide by the airborne hours of the valid flights (finished flights
   up to arrival, others up to the end of the run).
-- Throughput: valid flights finished per minute, 60 N / (last arrival - t0).
+- Throughput: valid flights finished per minute, 60 N / (last removal - t0), the removal being
+  the step at which the last valid flight came within the goal tolerance (tables alone do not
+  hold it: without ``last_removal`` the last extrapolated arrival is used).
 - Time efficiency: (ideal length / v_max) / (arrival - desired departure), finished valid flights.
 - Length ratio: actual path length / straight-line length; ground delay: actual - desired departure.
 """
@@ -22,7 +24,8 @@ def _mean(x: pd.Series | np.ndarray) -> float:
 
 
 def traffic_metrics(flights: pd.DataFrame, los: pd.DataFrame, *, min_separation: float,
-                    nmac_distance: float, v_max: float, t0: float, t_end: float) -> dict:
+                    nmac_distance: float, v_max: float, t0: float, t_end: float,
+                    last_removal: float | None = None) -> dict:
     """The metrics dict (flat, JSON-friendly) of one run."""
     valid = flights[flights["valid"]]
     fin = valid[valid["status"] == "finished"]
@@ -33,7 +36,8 @@ def traffic_metrics(flights: pd.DataFrame, los: pd.DataFrame, *, min_separation:
     ev = los[los["flight_a"].isin(valid_ids) | los["flight_b"].isin(valid_ids)]
     n_los = len(ev)
     n_nmac = int((ev["min_separation"] <= nmac_distance).sum())
-    span = (float(fin["arrival"].max()) - t0) if len(fin) else float("nan")
+    last = last_removal if last_removal is not None else float(fin["arrival"].max())
+    span = (last - t0) if len(fin) else float("nan")
     return {
         "flights_created": int(len(flights)),
         "finished": int((flights["status"] == "finished").sum()),

@@ -132,6 +132,7 @@ class Simulation:
         self._next_request = 0
         self._old_left = -1  # agents created before t_density still in the system
         self.valid_finished = 0
+        self.last_valid_removal: float | None = None
         # Poisson departures: the first one an exponential gap after t = 0, like every other
         self._next_poisson = (self.rng.exponential(3600.0 / tr.level.departures_per_hour)
                               if tr.level.mode == "poisson" else 0.0)
@@ -295,7 +296,10 @@ class Simulation:
         c["arrival"][ids] = self.t + tau
         c["status"][ids] = FINISHED
         c["length"][ids] += dd
-        self.valid_finished += int(c["valid"][ids].sum())
+        n_valid = int(c["valid"][ids].sum())
+        if n_valid:
+            self.last_valid_removal = self.t  # throughput's end (the reference's removal time)
+        self.valid_finished += n_valid
         keep = ~done
         self.air, self.p, self.v = self.air[keep], self.p[keep], self.v[keep]
         self._left_system(ids)
@@ -356,7 +360,8 @@ class Simulation:
         tr = self.sc.traffic
         metrics = traffic_metrics(flights, los, min_separation=tr.min_separation,
                                   nmac_distance=tr.nmac_distance, v_max=tr.v_max,
-                                  t0=float(self.t0), t_end=self.t)
+                                  t0=float(self.t0), t_end=self.t,
+                                  last_removal=self.last_valid_removal)
         metrics.update(steps=self.steps, t_density=self.t_density)
         metrics.update(self.strategic.metrics(f["valid"]) if self.strategic is not None else
                        {"planning_time_mean": float("nan"), "planning_time_max": float("nan"),
