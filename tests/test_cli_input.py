@@ -154,3 +154,34 @@ def test_scenario_is_a_directory(tmp_path):
     res = invoke("traffic", str(tmp_path / "sc.toml"), "-o", str(out))
     assert_one_line_error(res, "sc.toml", "is a directory")
     assert not out.exists()
+
+
+@pytest.mark.parametrize("content, words", [
+    (b"name,x,y\nA,0,0\nB,5000,0,7\n", ("line 3", "more values than columns")),
+    (b"\xff\xfename,x,y\n", ("not UTF-8 text",)),
+])
+def test_vertiport_csv_unreadable(tmp_path, content, words):
+    (tmp_path / "ports.csv").write_bytes(content)
+    path = tmp_path / "s.toml"
+    path.write_text('[demand]\nmodel = "vertiports"\nvertiports_file = "ports.csv"\n')
+    out = tmp_path / "run"
+    assert_one_line_error(invoke("traffic", str(path), "-o", str(out)), "ports.csv", *words)
+    assert not out.exists()
+
+
+def test_vertiport_csv_with_byte_order_mark(tmp_path):
+    from uamsim.scenario import load_scenario
+
+    # as a spreadsheet saves "CSV UTF-8": the first column is still 'name'
+    (tmp_path / "ports.csv").write_bytes(b"\xef\xbb\xbfname,x,y\nA,0,0\nB,5 km,0\n")
+    path = tmp_path / "s.toml"
+    path.write_text('[demand]\nmodel = "vertiports"\nvertiports_file = "ports.csv"\n')
+    ports = load_scenario(path).demand.vertiports
+    assert [(p.name, p.x, p.y) for p in ports] == [("A", 0.0, 0.0), ("B", 5000.0, 0.0)]
+
+
+def test_run_dir_is_an_existing_file(tmp_path):
+    (tmp_path / "taken").write_text("mine")
+    res = invoke("traffic", "-o", str(tmp_path / "taken"))
+    assert_one_line_error(res, "taken", "not a directory")
+    assert (tmp_path / "taken").read_text() == "mine"

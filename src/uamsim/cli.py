@@ -63,7 +63,11 @@ def _run_scenario_file(run_dir: Path) -> Path:
 
 
 def _run_dir(out: Path | None, sc: Any) -> Path:
-    return out if out is not None else Path("runs") / f"{sc.name}-seed{sc.seed}"
+    run_dir = out if out is not None else Path("runs") / f"{sc.name}-seed{sc.seed}"
+    if run_dir.exists() and not run_dir.is_dir():
+        raise InputError(run_dir, None, "exists and is not a directory (-o names a run "
+                         "directory)")
+    return run_dir
 
 
 @app.command()

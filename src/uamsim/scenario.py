@@ -126,18 +126,28 @@ def _read_vertiports(path: Path) -> list[Vertiport]:
     if not path.is_file():
         raise InputError(path, None, "vertiport file not found")
     out = []
-    with path.open(newline="", encoding="utf-8") as fh:
-        reader = csv.DictReader(fh)
-        missing = {"name", "x", "y"} - set(reader.fieldnames or [])
-        if missing:
-            raise InputError(path, None, f"missing column(s) {', '.join(sorted(missing))}")
-        for i, row in enumerate(reader, start=2):
-            try:
-                out.append(Vertiport(name=row["name"], x=row["x"], y=row["y"],
-                                     weight=row.get("weight") or 1.0))
-            except ValidationError as exc:
-                err = exc.errors()[0]
-                raise InputError(path, f"line {i}: {err['loc'][0]}", _message(err)) from None
+    # utf-8-sig: a spreadsheet's byte-order mark is not part of the first column's name
+    with path.open(newline="", encoding="utf-8-sig") as fh:
+        try:
+            reader = csv.DictReader(fh)
+            missing = {"name", "x", "y"} - set(reader.fieldnames or [])
+            if missing:
+                raise InputError(path, None, f"missing column(s) {', '.join(sorted(missing))}")
+            for row in reader:
+                line = reader.line_num
+                if row.get(None):  # DictReader's key for values beyond the header's columns
+                    raise InputError(path, f"line {line}", "more values than columns")
+                try:
+                    out.append(Vertiport(name=row["name"], x=row["x"], y=row["y"],
+                                         weight=row.get("weight") or 1.0))
+                except ValidationError as exc:
+                    err = exc.errors()[0]
+                    raise InputError(path, f"line {line}: {err['loc'][0]}",
+                                     _message(err)) from None
+        except UnicodeDecodeError:
+            raise InputError(path, None, "not UTF-8 text") from None
+        except csv.Error as exc:
+            raise InputError(path, None, f"not valid CSV: {exc}") from None
     return out
 
 
