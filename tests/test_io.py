@@ -46,3 +46,11 @@ def test_missing_and_bad_files(tmp_path):
     (tmp_path / "bad.toml").write_text("a = [")
     with pytest.raises(InputError, match="not valid TOML"):
         read_toml(tmp_path / "bad.toml")
+
+
+def test_unreadable_table_is_an_input_error(tmp_path):
+    write_table(pd.DataFrame({"a": [1.0, 2.0]}), tmp_path / "t.parquet")
+    data = (tmp_path / "t.parquet").read_bytes()
+    (tmp_path / "t.parquet").write_bytes(data[: len(data) // 2])  # a killed copy
+    with pytest.raises(InputError, match="t.parquet: not a readable Parquet table"):
+        read_table(tmp_path / "t.parquet")

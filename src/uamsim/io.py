@@ -55,7 +55,11 @@ def read_table(path: Path) -> pd.DataFrame:
     path = Path(path)
     if not path.is_file():
         raise InputError(path, None, "file not found (run the stage that writes it first)")
-    return pq.read_table(path).to_pandas()
+    try:
+        table = pq.read_table(path)
+    except (pa.ArrowException, OSError) as exc:  # truncated, or not Parquet at all
+        raise InputError(path, None, f"not a readable Parquet table: {exc}") from None
+    return table.to_pandas()
 
 
 def write_text(text: str, path: Path) -> None:
