@@ -233,3 +233,27 @@ def test_vertiport_diameter_against_brute_force():
                 np.zeros((5, 2))):
         gap = pts[:, None, :] - pts[None, :, :]
         assert _diameter(pts) == pytest.approx(np.sqrt((gap ** 2).sum(-1)).max(), abs=1e-9)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 30), st.integers(0, 30)), min_size=0, max_size=40),
+       st.lists(st.tuples(st.integers(0, 30), st.integers(0, 30)), max_size=5))
+def test_free_access_against_sequential_rule(origins, airborne):
+    from scipy.spatial import cKDTree
+
+    from uamsim.traffic.access import free_access
+
+    # origins on a 100 m grid (some exactly R apart, e.g. 300 by 400 m; some coincident),
+    # R = 500 m: the rule applied one waiting agent at a time in creation order
+    R = 500.0
+    o = np.array(origins, dtype=float).reshape(-1, 2) * 100.0
+    air = np.array(airborne, dtype=float).reshape(-1, 2) * 100.0
+    expected, gone = [], []
+    for p in o:
+        free = all(np.hypot(*(p - q)) > R for q in air) and \
+            all(np.hypot(*(p - q)) > R for q in gone)
+        expected.append(free)
+        if free:
+            gone.append(p)
+    got = free_access(o, cKDTree(air) if len(air) else None, R)
+    assert got.tolist() == expected

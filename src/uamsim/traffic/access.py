@@ -38,11 +38,28 @@ def free_access(origins: np.ndarray, airborne_tree: cKDTree | None,
     if cand.size > 1:
         pairs = cKDTree(origins[cand]).query_pairs(min_separation, output_type="ndarray")
         if len(pairs):
-            # sequential over conflicting candidates only (few): earlier creation wins
-            blocked = np.zeros(cand.size, dtype=bool)
-            order = np.lexsort((pairs[:, 1], pairs[:, 0]))
-            for a, b in pairs[order]:
-                if not blocked[a]:
-                    blocked[b] = True
-            ok[cand[blocked]] = False
+            ok[cand[_later_blocked(cand.size, pairs)]] = False
     return ok
+
+
+def _later_blocked(m: int, pairs: np.ndarray) -> np.ndarray:
+    """Mask of the candidates that may not go: going in creation order, a candidate goes
+    unless an earlier one that goes is within the separation of it (``pairs`` (i, j), i < j,
+    are the close candidates). Rounds vectorized over pairs, not a loop over them: in each,
+    every undecided candidate without an earlier undecided or going neighbour goes, then
+    every undecided one next to a going one is blocked; the earliest undecided candidate
+    always goes, and a cluster at one vertiport is settled in one round."""
+    UNDECIDED, GO, BLOCKED = 0, 1, 2
+    state = np.full(m, UNDECIDED, dtype=np.int8)
+    a, b = pairs[:, 0], pairs[:, 1]
+    if (a > b).any():
+        a, b = np.minimum(a, b), np.maximum(a, b)
+    while (state == UNDECIDED).any():
+        waits = np.zeros(m, dtype=bool)
+        waits[b[state[a] != BLOCKED]] = True  # an earlier neighbour undecided or going
+        state[(state == UNDECIDED) & ~waits] = GO
+        hit = b[state[a] == GO]
+        state[hit[state[hit] == UNDECIDED]] = BLOCKED
+        live = (state[a] != BLOCKED) & (state[b] == UNDECIDED)  # pairs still deciding
+        a, b = a[live], b[live]
+    return state == BLOCKED
