@@ -107,7 +107,11 @@ def test_options_lookahead_and_past_cpa():
     past = AvoidanceParams(min_separation=R, sensing_radius=5000.0, ignore_past_cpa=True)
     # receding pair farther than R': the original pushes them, the option does not
     pos2, vel2 = [(0, 0), (-1000, 100)], [(45, 0), (-45, 0)]
-    assert np.abs(resolve(pos2, vel2, vel2)[0][1]) > 0
+    # by hand: dp = (1000, -100), dv = (90, 0), t_cpa = -100/9 s (past), d_cpa = (0, -100):
+    # the far branch with |t_cpa| pushes the ownship further from the intruder (-y)
+    d, h, t = math.hypot(1000.0, 100.0), 100.0, 100.0 / 9.0
+    mag = 550.0 / math.cos(math.asin(550.0 / d) - math.asin(h / d)) - h
+    assert resolve(pos2, vel2, vel2)[0] == pytest.approx((45.0, -mag / t), rel=1e-9)
     assert resolve(pos2, vel2, vel2, past)[0] == pytest.approx((45.0, 0.0))
 
 
