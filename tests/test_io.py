@@ -54,3 +54,18 @@ def test_unreadable_table_is_an_input_error(tmp_path):
     (tmp_path / "t.parquet").write_bytes(data[: len(data) // 2])  # a killed copy
     with pytest.raises(InputError, match="t.parquet: not a readable Parquet table"):
         read_table(tmp_path / "t.parquet")
+
+
+def test_json_has_no_infinity_or_nan(tmp_path):
+    import json
+
+    import numpy as np
+
+    from uamsim.io import write_json
+
+    write_json({"t0": float("inf"), "x": np.float64("nan"), "y": [-np.inf, 1.5]},
+               tmp_path / "s.json")
+    text = (tmp_path / "s.json").read_text()
+    # strict JSON (what a browser or DuckDB reads): no Infinity / NaN literals
+    strict = json.loads(text, parse_constant=lambda c: pytest.fail(f"literal {c}"))
+    assert strict == {"t0": None, "x": None, "y": [None, 1.5]}

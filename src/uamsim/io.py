@@ -7,6 +7,7 @@ run never leaves a half-written table that looks whole.
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 import tomllib
@@ -68,7 +69,7 @@ def write_text(text: str, path: Path) -> None:
 
 
 def write_json(obj: Any, path: Path) -> None:
-    """Write JSON atomically (NaN written as null)."""
+    """Write JSON atomically (NaN and infinities written as null: JSON has neither)."""
     write_text(json.dumps(_clean(obj), indent=2, sort_keys=False) + "\n", path)
 
 
@@ -77,7 +78,7 @@ def _clean(obj: Any) -> Any:
         return {str(k): _clean(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
         return [_clean(v) for v in obj]
-    if isinstance(obj, float) and obj != obj:
+    if isinstance(obj, float) and not math.isfinite(obj):  # e.g. t0 never reached: inf
         return None
     if hasattr(obj, "item"):  # numpy scalar
         return _clean(obj.item())
