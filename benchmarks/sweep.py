@@ -17,11 +17,12 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import tempfile
 import time
 from multiprocessing import get_context
 from pathlib import Path
+
+from machine import cpu_model  # benchmarks/machine.py (scripts run from this folder)
 
 from uamsim.sweep import load_sweep, query, run_sweep
 
@@ -71,16 +72,6 @@ def machine_ceiling(k: int = 6) -> float:
             p.join()
         rates[n] = n * k / max(times)
     return rates[2] / rates[1]
-
-
-def cpu_model() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def main() -> None:

@@ -34,6 +34,16 @@ Duration = units.quantity("time")
 Angle = units.quantity("angle")
 
 
+def _registered(kind: str, value: str) -> str:
+    """``value`` if it names a registered traffic algorithm of ``kind``, else a ValueError."""
+    from uamsim.traffic import registry  # late: the registry imports the scenario models
+
+    names = registry.names(kind)
+    if value not in names:
+        raise ValueError(f"unknown {kind} {value!r} (known: {', '.join(names)})")
+    return value
+
+
 class Section(BaseModel):
     """Base of every scenario section: unknown fields are errors, assignments re-validated,
     numbers must be finite (TOML's ``inf`` and ``nan`` are not lengths, speeds or rates)."""
@@ -65,12 +75,7 @@ class Airspace(Section):
     @field_validator("structure")
     @classmethod
     def _known_structure(cls, value: str) -> str:
-        from uamsim.traffic import registry
-
-        names = registry.names("structure")
-        if value not in names:
-            raise ValueError(f"unknown structure {value!r} (known: {', '.join(names)})")
-        return value
+        return _registered("structure", value)
 
     @field_validator("layers")
     @classmethod
@@ -200,13 +205,8 @@ class StrategicOptions(Section):
 
     @field_validator("planner")
     @classmethod
-    def _registered(cls, value: str) -> str:
-        from uamsim.traffic import registry
-
-        names = registry.names("planner")
-        if value not in names:
-            raise ValueError(f"unknown planner {value!r} (known: {', '.join(names)})")
-        return value
+    def _known_planner(cls, value: str) -> str:
+        return _registered("planner", value)
 
 
 class Traffic(Section):
@@ -228,13 +228,8 @@ class Traffic(Section):
 
     @field_validator("access", "avoidance")
     @classmethod
-    def _registered(cls, value: str, info: ValidationInfo) -> str:
-        from uamsim.traffic import registry
-
-        names = registry.names(info.field_name)
-        if value not in names:
-            raise ValueError(f"unknown {info.field_name} {value!r} (known: {', '.join(names)})")
-        return value
+    def _known_algorithm(cls, value: str, info: ValidationInfo) -> str:
+        return _registered(info.field_name, value)
 
     @model_validator(mode="after")
     def _bounds(self) -> Traffic:
