@@ -90,6 +90,20 @@ class StoreBusy(RuntimeError):
     """Another process (a reader, e.g. ``uamsim query``) holds the DuckDB file."""
 
 
+def _connect_waiting(path: Path, read_only: bool, wait: float) -> duckdb.DuckDBPyConnection:
+    """Open the DuckDB file, retrying for up to ``wait`` s while another process holds it."""
+    deadline = time.monotonic() + wait
+    while True:
+        try:
+            return duckdb.connect(str(path), read_only=read_only)
+        except duckdb.Error as exc:
+            if not _is_lock_error(exc):
+                raise
+            if time.monotonic() > deadline:
+                raise StoreBusy(f"{path} is held by another process: {exc}") from None
+            time.sleep(0.05)
+
+
 class ResultsStore:
     """The ``results.duckdb`` of a sweep directory."""
 
@@ -103,17 +117,7 @@ class ResultsStore:
     def connect(self, read_only: bool = False, wait: float = 30.0
                 ) -> Iterator[duckdb.DuckDBPyConnection]:
         """A connection; waits (up to ``wait`` s) while another process holds the file."""
-        deadline = time.monotonic() + wait
-        while True:
-            try:
-                con = duckdb.connect(str(self.path), read_only=read_only)
-                break
-            except duckdb.Error as exc:
-                if not _is_lock_error(exc):
-                    raise
-                if time.monotonic() > deadline:
-                    raise StoreBusy(f"{self.path} is held by another process: {exc}") from None
-                time.sleep(0.05)
+        con = _connect_waiting(self.path, read_only, wait)
         try:
             yield con
         finally:
@@ -193,17 +197,7 @@ class ResultsStore:
 
     def _writer(self, wait: float) -> duckdb.DuckDBPyConnection:
         if self._con is None:
-            deadline = time.monotonic() + wait
-            while True:
-                try:
-                    self._con = duckdb.connect(str(self.path))
-                    break
-                except duckdb.Error as exc:
-                    if not _is_lock_error(exc):
-                        raise
-                    if time.monotonic() > deadline:
-                        raise StoreBusy(f"{self.path} is held by another process") from None
-                    time.sleep(0.05)
+            self._con = _connect_waiting(self.path, False, wait)
             self._columns.clear()  # another process may have changed the tables meanwhile
         return self._con
 
