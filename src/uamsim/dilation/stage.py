@@ -8,6 +8,7 @@ from typing import Any
 from rich.console import Console
 from rich.table import Table
 
+from uamsim.catalog import CATALOG
 from uamsim.dilation.air import HotDay
 from uamsim.dilation.dilate import DilationResult, dilate
 from uamsim.dilation.profile import Profile, load_profile, resolve_profile
@@ -17,8 +18,6 @@ from uamsim.scenario import Scenario
 from uamsim.schemas import SEGMENTS, WAYPOINTS3D, conform
 from uamsim.vehicles.envelope import FlightEnvelope, scenario_envelope
 from uamsim.weather import WindField, wind_field
-
-INPUTS = ("flights.parquet", "trajectories.parquet")
 
 
 def profile_of(sc: Scenario) -> Profile:
@@ -65,7 +64,7 @@ def check(sc: Scenario) -> None:
 
 def check_inputs(run_dir: Path) -> None:
     """The run directory holds the traffic stage's tables."""
-    for name in INPUTS:
+    for name in CATALOG.stage("dilation").inputs:
         if not (Path(run_dir) / name).is_file():
             raise InputError(Path(run_dir) / name, None,
                              "file not found (run the traffic stage first)")

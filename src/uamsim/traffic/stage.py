@@ -20,7 +20,7 @@ from uamsim.schemas import (
     VERTIPORTS,
     conform,
 )
-from uamsim.traffic import registry
+from uamsim.traffic import kernels, registry
 from uamsim.traffic.demand import check_demand
 from uamsim.traffic.interfaces import PlannedAccess
 from uamsim.traffic.metrics import metrics_table
@@ -37,6 +37,7 @@ def check(sc: Scenario) -> None:
 
         return tracks_stage.check(sc)
     check_demand(sc)
+    kernels.requested()  # UAMSIM_KERNELS names a backend that runs here
     tr = sc.traffic
     chosen = [("access", tr.access), ("avoidance", tr.avoidance),
               ("structure", sc.airspace.structure)]
