@@ -109,3 +109,20 @@ def assert_one_line_error(res, *words: str) -> None:
     for word in words:
         assert word in lines[0], lines[0]
     assert res.exception is None or isinstance(res.exception, SystemExit)
+
+
+def browser_or_skip():
+    """Playwright's sync API, or skip the calling test module (call it at module level) where
+    Chromium or Playwright is missing; ``.ci/browser-setup`` installs both."""
+    import pytest
+
+    if not CHROMIUM.exists():
+        pytest.skip("Chromium is not installed at /usr/bin/chromium (apt-get install chromium; "
+                    ".ci/browser-setup does this)", allow_module_level=True)
+    return pytest.importorskip(
+        "playwright.sync_api", reason="Playwright for Python is not installed (pip install "
+        "playwright; .ci/browser-setup does this)")
+
+
+#: where the browser tests find Chromium
+CHROMIUM = Path("/usr/bin/chromium")

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import CHROMIUM, browser_or_skip
 from synthetic_run import WIDTH, V, make_run
 
 from uamsim.report import build_report
@@ -23,13 +24,7 @@ from uamsim.report.replay import render_replay
 from uamsim.report.tables import RunTables
 from uamsim.scenario import load_scenario
 
-CHROMIUM = Path("/usr/bin/chromium")
-if not CHROMIUM.exists():
-    pytest.skip("Chromium is not installed at /usr/bin/chromium (apt-get install chromium; "
-                ".ci/browser-setup does this)", allow_module_level=True)
-sync_api = pytest.importorskip(
-    "playwright.sync_api", reason="Playwright for Python is not installed (pip install "
-    "playwright; .ci/browser-setup does this)")
+sync_api = browser_or_skip()
 
 #: a browser per module and a report to load: seconds of Chromium (CI runs them)
 pytestmark = pytest.mark.slow

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pytest
+from helpers import CHROMIUM, browser_or_skip
 from vertiport_helpers import hand_scenario
 
 from uamsim.io import write_text
@@ -15,13 +15,7 @@ from uamsim.report.replay import render_replay
 from uamsim.report.tables import load_run
 from uamsim.scenario import scenario_from_dict
 
-CHROMIUM = Path("/usr/bin/chromium")
-if not CHROMIUM.exists():
-    pytest.skip("Chromium is not installed at /usr/bin/chromium (apt-get install chromium; "
-                ".ci/browser-setup does this)", allow_module_level=True)
-sync_api = pytest.importorskip(
-    "playwright.sync_api", reason="Playwright for Python is not installed (pip install "
-    "playwright; .ci/browser-setup does this)")
+sync_api = browser_or_skip()
 
 
 def test_replay_shows_pads_queues_and_holding_aircraft(tmp_path: Path) -> None:
