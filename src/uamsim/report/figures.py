@@ -11,6 +11,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
@@ -18,6 +19,8 @@ matplotlib.use("Agg")
 
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+from matplotlib.artist import Artist  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
@@ -33,7 +36,10 @@ from uamsim.report.display import (  # noqa: E402
 )
 from uamsim.report.tables import RunTables  # noqa: E402
 
-RC = {
+if TYPE_CHECKING:
+    from matplotlib.typing import RcKeyType
+
+RC: dict[RcKeyType, Any] = {
     "font.size": 9, "axes.titlesize": 9, "axes.labelsize": 9, "legend.fontsize": 8,
     "xtick.labelsize": 8, "ytick.labelsize": 8, "svg.fonttype": "none",
     "axes.spines.top": False, "axes.spines.right": False, "svg.hashsalt": "uamsim",
@@ -143,9 +149,8 @@ def _profile_figure(run: RunTables, u: DisplayUnits, column: str, ylabel: str,
     axes[0].margins(x=0.01)
     if not missions:
         axes[0].text(0.5, 0.5, "no missions in this run", ha="center", transform=axes[0].transAxes)
-    codes = "  ".join(f"{c} {segment_label(k).lower()}" for k, c in SEGMENT_CODES.items())
+    codes = [f"{c} {segment_label(k).lower()}" for k, c in SEGMENT_CODES.items()]
     half = len(SEGMENT_CODES) // 2 + 1
-    codes = codes.split("  ")
     fig.supxlabel("  ".join(codes[:half]) + "\n" + "  ".join(codes[half:])
                   + ";  red: the segment the vehicle cannot fly", fontsize=6.5, color="0.3")
     return fig
@@ -162,7 +167,7 @@ def airspeed_profiles(run: RunTables, u: DisplayUnits) -> Figure:
 
 
 def _feasible(run: RunTables) -> pd.DataFrame:
-    mr = run.mission_results
+    mr = run.table("mission_results")
     return mr[mr["feasible"].astype(bool)].sort_values("mission_id")
 
 
@@ -210,7 +215,7 @@ def voltage_vs_range(run: RunTables, u: DisplayUnits) -> Figure:
     return fig
 
 
-def _segment_axis(ax: object, kinds: list[str]) -> np.ndarray:
+def _segment_axis(ax: Axes, kinds: list[str]) -> np.ndarray:
     x = np.arange(len(kinds))
     ax.set_xticks(x, [segment_label(k) for k in kinds], rotation=35, ha="right")
     return x
@@ -300,7 +305,7 @@ def vertiports(run: RunTables) -> list[dict]:
 
 def airspace_map(run: RunTables, u: DisplayUnits) -> Figure:
     """The airspace from above: every flight track, losses of separation and vertiports marked."""
-    tr = run.trajectories.sort_values(["flight_id", "t"], kind="stable")
+    tr = run.table("trajectories").sort_values(["flight_id", "t"], kind="stable")
     fid = tr["flight_id"].to_numpy()
     tr = tr[stats.thin_mask(fid, tr["vx"].to_numpy(float), tr["vy"].to_numpy(float))]
     if len(tr) > MAP_POINTS:  # a lossy cap only for very large runs
@@ -369,7 +374,8 @@ def traffic_over_time(run: RunTables, u: DisplayUnits) -> Figure:
         ax2.set_ylim(bottom=0)
         ax2.yaxis.set_major_locator(MaxNLocator(integer=True))
         ax2.spines["right"].set_visible(True)
-    h, labels = [], []
+    h: list[Artist] = []
+    labels: list[str] = []
     for a in fig.axes:
         hh, ll = a.get_legend_handles_labels()
         h, labels = h + hh, labels + ll

@@ -99,7 +99,7 @@ def table2_section(run: RunTables, u: DisplayUnits) -> str:
 def extremes(run: RunTables, u: DisplayUnits) -> list[tuple[str, object]]:
     """Energy, voltage and C-rate extremes over the feasible missions (as the terminal's run
     summary states them: an infeasible mission's numbers are those of a flight it cannot fly)."""
-    mr = run.mission_results
+    mr = run.table("mission_results")
     rows: list[tuple[str, object]] = []
     feas = mr[mr["feasible"].astype(bool)]
     if not len(feas):
@@ -209,7 +209,7 @@ def profile_data(run: RunTables, u: DisplayUnits, points: int = PROFILE_POINTS) 
     out: dict[str, Any] = {}
     for a, b in zip(bounds[:-1], bounds[1:], strict=True):
         m = int(mid[a])
-        prof = {k: v[a:b] for k, v in cols.items()}
+        prof: dict[str, list | str] = {k: v[a:b] for k, v in cols.items()}
         prof["spans"] = spans.get(m, [])
         prof["title"] = f"Mission {m}: {status.get(m, 'planned profile (not evaluated)')}"
         out[str(m)] = prof

@@ -13,6 +13,7 @@ from __future__ import annotations
 import matplotlib
 import numpy as np
 import pandas as pd
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from uamsim.report.display import DisplayUnits, segment_label
@@ -90,7 +91,7 @@ def counts_by_limit(sr: pd.DataFrame) -> pd.DataFrame:
     return _counts(groups, classes, names)
 
 
-def _stacked(ax: object, counts: pd.DataFrame, labels: list[str], gid: str) -> None:
+def _stacked(ax: Axes, counts: pd.DataFrame, labels: list[str], gid: str) -> None:
     """One bar per row of ``counts``: the share of its segments in each margin class."""
     colors = matplotlib.colormaps["RdYlGn"](np.linspace(0.05, 0.95, len(LABELS)))
     n = counts.sum(axis=1).to_numpy(float)

@@ -45,7 +45,7 @@ def _scenario(run: RunTables) -> dict[str, Any]:
 
 def replay_data(run: RunTables, u: DisplayUnits, max_samples: int = MAX_SAMPLES) -> dict[str, Any]:
     """Everything replay.html needs, as JSON-ready values (arrays base64-encoded)."""
-    tr = run.trajectories.sort_values(["flight_id", "t"], kind="stable")
+    tr = run.table("trajectories").sort_values(["flight_id", "t"], kind="stable")
     fid = tr["flight_id"].to_numpy(np.int64)
     keep = thin_mask(fid, tr["vx"].to_numpy(float), tr["vy"].to_numpy(float))
     tr = tr[keep]

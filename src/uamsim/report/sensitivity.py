@@ -57,7 +57,7 @@ def step_of(table: pd.DataFrame) -> float:
 
 def tornado(run: RunTables, u: DisplayUnits) -> Figure:
     """Tornado chart: feasible missions with each input moved by -/+ step, one at a time."""
-    table = run.sensitivity
+    table = run.table("sensitivity")
     rows = tornado_rows(table)
     step = step_of(table)
     n_missions = int(table["n_missions"].iloc[0])
@@ -106,7 +106,7 @@ def _side(feasible: float, flips: float) -> str:
 def vehicle_words(run: RunTables) -> str:
     """Which vehicle the study moved (HTML): its name and file, and whether it is the one the
     run's evaluation flew ("" for a table written before the vehicle was recorded)."""
-    table = run.sensitivity
+    table = run.table("sensitivity")
     name, file, ident = (str(table[c].iloc[0] or "") if c in table else ""
                          for c in ("vehicle", "vehicle_file", "vehicle_hash"))
     if not name:

@@ -46,6 +46,14 @@ class RunTables:
         """True when every named table is present."""
         return all(getattr(self, n) is not None for n in names)
 
+    def table(self, name: str) -> pd.DataFrame:
+        """The named table, for code reached only when it is present (a figure's required
+        tables, a section after :meth:`has`); LookupError naming it when the run lacks it."""
+        frame = getattr(self, name)
+        if frame is None:
+            raise LookupError(f"{self.run_dir}: the run has no {name} table")
+        return frame
+
     @property
     def present(self) -> list[str]:
         return [t.name for t in CATALOG.report_tables if getattr(self, t.name) is not None]

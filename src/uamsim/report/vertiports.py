@@ -33,8 +33,9 @@ def _held(run: RunTables) -> np.ndarray:
 
 def vertiport_panel(run: RunTables, u: DisplayUnits) -> Figure:
     """Queues over time, the hold-time histogram and pad utilisation, in one figure."""
-    vp = run.vertiports[run.vertiports["pads"] > 0]
-    q = run.vertiport_queues
+    vp = run.table("vertiports")
+    vp = vp[vp["pads"] > 0]
+    q = run.table("vertiport_queues")
     fig = _figure(7.4, 6.6)
     grid = fig.add_gridspec(2, 2, height_ratios=[1.1, 1.0])
     a_q = fig.add_subplot(grid[0, :])
@@ -62,7 +63,7 @@ def vertiport_panel(run: RunTables, u: DisplayUnits) -> Figure:
     if held.size:
         top = max(float(held.max()), 60.0)
         bins = np.linspace(0.0, top, min(30, max(5, int(np.sqrt(held.size)) + 1)))
-        a_h.hist(held / 60.0, bins=bins / 60.0, color="#9467bd", gid="hold-histogram")
+        a_h.hist(held / 60.0, bins=(bins / 60.0).tolist(), color="#9467bd", gid="hold-histogram")
     a_h.set_xlabel("Airborne hold (min)")
     a_h.set_ylabel("Arrivals")
     n_held = int((held > 0).sum())
@@ -82,7 +83,7 @@ def vertiport_panel(run: RunTables, u: DisplayUnits) -> Figure:
 
 def has_vertiports(run: RunTables) -> bool:
     return run.has("vertiports", "vertiport_queues", "flights") and \
-        bool((run.vertiports["pads"] > 0).any())
+        bool((run.table("vertiports")["pads"] > 0).any())
 
 
 FIGURE = FigureSpec("vertiport_panel", "Vertiports: queues over time, airborne holds, pad "
@@ -111,9 +112,9 @@ def _cell(v: object, digits: int | None) -> str:
 
 def vertiport_section(run: RunTables) -> str | None:
     """The per-vertiport metrics as an HTML table (None without vertiports with pads)."""
-    if not run.has("vertiports"):
-        return None
     vp = run.vertiports
+    if vp is None:
+        return None
     head = "".join(f"<th class='{'' if d is None else 'num'}'>{esc(h)}</th>"
                    for _, h, d in COLUMNS)
     body = "".join("<tr>" + "".join(f"<td class='{'' if d is None else 'num'}'>"
