@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from uamsim.vehicles.model import Battery
+from uamsim.vehicles.model import Battery, filled
 
 #: Chen & Rincon-Mora (2006): series + transient resistances R_s + R_TS + R_TL (ohm) of their
 #: cell, as (constant, amplitude, rate) terms: R(x) = sum(c) + sum(a e^(-b x))
@@ -48,7 +48,8 @@ def resistance_factor(soc: np.ndarray) -> np.ndarray:
     x = np.clip(np.asarray(soc, dtype=float), 0.0, 1.0)
 
     def total(s: np.ndarray | float) -> np.ndarray:
-        return _CHEN_CONST + sum(a * np.exp(-b * s) for a, b in _CHEN_EXP)
+        # the sum starts from an array zero (not int 0), so it is typed as the array it is
+        return _CHEN_CONST + sum((a * np.exp(-b * s) for a, b in _CHEN_EXP), np.zeros_like(s))
 
     return total(x) / total(1.0)
 
@@ -64,7 +65,7 @@ def datta_resistance(soc: np.ndarray, power: np.ndarray, r0: float,
 
 def resistance(battery: Battery, soc: np.ndarray, power: np.ndarray) -> np.ndarray:
     """Pack resistance (ohm) at a state of charge and terminal power, by the pack's model."""
-    r0 = float(battery.resistance)  # type: ignore[arg-type]
+    r0 = filled(battery.resistance)
     model = battery.resistance_model
     if model == "datta":
         return datta_resistance(soc, power, r0, battery.max_energy)
@@ -90,7 +91,7 @@ def loaded_voltage(voc: np.ndarray, i: np.ndarray, r: np.ndarray) -> np.ndarray:
 def bus_voltage(battery: Battery, soc: float, power: float) -> float | None:
     """Loaded pack voltage (V) delivering ``power`` at state of charge ``soc``; None if the
     pack cannot deliver it."""
-    voc = open_circuit_voltage(np.array(soc), float(battery.max_voltage))  # type: ignore[arg-type]
+    voc = open_circuit_voltage(np.array(soc), filled(battery.max_voltage))
     r = resistance(battery, np.array(soc), np.array(power))
     i, ok = current(np.array(power), voc, r)
     return float(loaded_voltage(voc, i, r)) if bool(ok) else None

@@ -23,7 +23,7 @@ import numpy as np
 
 from uamsim.errors import InputError
 from uamsim.performance import battery as batt
-from uamsim.vehicles.model import BEST_ENDURANCE, Vehicle
+from uamsim.vehicles.model import BEST_ENDURANCE, Vehicle, filled
 
 #: (speeds m/s, altitude m) -> battery terminal power (W) of level flight at those speeds
 LevelPower = Callable[[np.ndarray, float], np.ndarray]
@@ -68,7 +68,7 @@ def reserve_plan(vehicle: Vehicle, level_power: LevelPower,
     finite = np.isfinite(p)
     bat = vehicle.battery
     soc = np.array(bat.min_soc)
-    voc = batt.open_circuit_voltage(soc, float(bat.max_voltage))  # type: ignore[arg-type]
+    voc = batt.open_circuit_voltage(soc, filled(bat.max_voltage))
     k = int(np.nanargmin(np.where(finite, p, np.nan))) if finite.any() else 0
     r = batt.resistance(bat, soc, np.array(p[k]))
     i, ok = batt.current(np.array(p[k]), voc, r)

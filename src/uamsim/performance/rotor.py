@@ -87,7 +87,7 @@ def induced_velocity(thrust: np.ndarray, rho: np.ndarray, disc_area: float,
 
 
 def profile_power(rho: np.ndarray, disc_area: float, solidity: float, cd0: float,
-                  tip_speed: np.ndarray, v_par: np.ndarray | float = 0.0,
+                  tip_speed: np.ndarray | float, v_par: np.ndarray | float = 0.0,
                   k_mu: float = 4.65) -> np.ndarray:
     """P0 = (sigma C_d0 / 8) rho A (Omega R)^3 (1 + K mu^2) (W), one rotor."""
     tip = np.asarray(tip_speed, dtype=float)
@@ -97,7 +97,8 @@ def profile_power(rho: np.ndarray, disc_area: float, solidity: float, cd0: float
 
 
 def rotor_power(thrust: np.ndarray, rho: np.ndarray, disc_area: float, v_perp: np.ndarray,
-                v_par: np.ndarray | float, tip_speed: np.ndarray, solidity: float, cd0: float,
+                v_par: np.ndarray | float, tip_speed: np.ndarray | float, solidity: float,
+                cd0: float,
                 kappa: float = 1.15, k_mu: float = 4.65) -> np.ndarray:
     """Shaft power (W) of one rotor: max(T (v_perp + kappa v_i) + P0, 0)."""
     vi = induced_velocity(thrust, rho, disc_area, v_perp, v_par)

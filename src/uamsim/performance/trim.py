@@ -52,6 +52,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntEnum
+from typing import cast
 
 import numpy as np
 
@@ -284,7 +285,8 @@ def _choose(c: _Candidates) -> tuple[np.ndarray, np.ndarray]:
     within = c.admissible & (c.load <= 1.0)
     cost = np.where(within, c.power, np.where(c.admissible, 1e12 * (1.0 + c.load), np.inf))
     best = np.argmin(cost, axis=1)
-    none = ~c.admissible.any(axis=1)
+    # numpy's stubs type ndarray.any(axis=...) as "bool scalar or array": an array here
+    none = cast(np.ndarray, ~c.admissible.any(axis=1))
     if none.any():  # no admissible attitude: the one closest to admissible
         violation = np.maximum(-c.t_l, 0.0) + np.maximum(c.t_min - c.t_p, 0.0)
         best = np.where(none, np.argmin(violation, axis=1), best)

@@ -59,6 +59,14 @@ def _keyword_or(dimension: str, keyword: str) -> Any:
     return BeforeValidator(parse)
 
 
+def filled(value: float | None) -> float:
+    """A quantity the model's validator fills in (a Battery's energy, voltages, resistance and
+    C-rate limit: given, or derived from its cells) as a float; None only if never validated."""
+    if value is None:
+        raise ValueError("a quantity the validator fills in is missing: model not validated")
+    return float(value)
+
+
 SizingVoltage = Annotated[float | str, _keyword_or("voltage", MIN_SOC_BUS)]
 ReserveSpeed = Annotated[float | str, _keyword_or("speed", BEST_ENDURANCE)]
 
@@ -280,17 +288,19 @@ class Battery(Part):
         else:
             if self.cell is not None or self.series is not None or self.parallel is not None:
                 raise ValueError("cell, series and parallel belong to model = \"cells\"")
-            if self.energy is None and (self.mass is None or self.specific_energy is None):
-                raise ValueError("give energy, or mass and specific_energy")
+            if self.energy is None:
+                if self.mass is None or self.specific_energy is None:
+                    raise ValueError("give energy, or mass and specific_energy")
+                object.__setattr__(self, "energy", self.mass * self.specific_energy)
             missing = [f for f in ("max_voltage", "nominal_voltage", "resistance",
                                    "cutoff_voltage", "max_c_rate") if getattr(self, f) is None]
             if missing:
                 raise ValueError(f"a generic (datta) pack needs {', '.join(missing)}")
-            if self.energy is None:
-                object.__setattr__(self, "energy", self.mass * self.specific_energy)
-        if self.cutoff_voltage >= self.max_voltage:
+        v_max, v_cut, v_nom = self.max_voltage, self.cutoff_voltage, self.nominal_voltage
+        assert v_max is not None and v_cut is not None and v_nom is not None  # both forms set them
+        if v_cut >= v_max:
             raise ValueError("cutoff_voltage must be below max_voltage")
-        if self.nominal_voltage > self.max_voltage:
+        if v_nom > v_max:
             raise ValueError("nominal_voltage must not exceed max_voltage")
         if self.min_soc >= self.initial_soc:
             raise ValueError("min_soc must be below initial_soc (no usable energy)")
@@ -323,17 +333,17 @@ class Battery(Part):
     @property
     def max_energy(self) -> float:
         """Pack energy at full charge (J)."""
-        return float(self.energy)  # type: ignore[arg-type]
+        return filled(self.energy)
 
     @property
     def capacity_ah(self) -> float:
         """Nominal capacity (Ah): energy / nominal voltage."""
-        return self.max_energy / 3600.0 / float(self.nominal_voltage)  # type: ignore[arg-type]
+        return self.max_energy / 3600.0 / filled(self.nominal_voltage)
 
     @property
     def max_current(self) -> float:
         """Continuous current limit of the pack (A): max C-rate x capacity."""
-        return float(self.max_c_rate) * self.capacity_ah  # type: ignore[arg-type]
+        return filled(self.max_c_rate) * self.capacity_ah
 
     @property
     def resistance_model(self) -> str:

@@ -66,7 +66,7 @@ from uamsim.schemas import (
     SEGMENTS,
     TIMESERIES,
 )
-from uamsim.vehicles.model import Vehicle
+from uamsim.vehicles.model import Vehicle, filled
 
 PASSES = 3
 NOT_FLOWN = "not_flown"
@@ -230,9 +230,9 @@ def evaluate(segments: pd.DataFrame, vehicle: Vehicle, config: EvaluationConfig 
 
 def _empty() -> EvaluationResult:
     """The three tables with their columns and no rows (no missions to fly)."""
-    return EvaluationResult(*(schema.empty_table().to_pandas() for schema in
-                              (TIMESERIES, SEGMENT_RESULTS, MISSION_RESULTS)),
-                            info={"battery_residual": 0.0})
+    ts, segs, missions = (schema.empty_table().to_pandas() for schema in
+                          (TIMESERIES, SEGMENT_RESULTS, MISSION_RESULTS))
+    return EvaluationResult(ts, segs, missions, info={"battery_residual": 0.0})
 
 
 def vehicle_info(model: _Model) -> dict[str, Any]:
@@ -380,7 +380,7 @@ def _battery(model: _Model, t: np.ndarray, power: np.ndarray, ms: _Missions
 
     def state(energy: np.ndarray) -> tuple[np.ndarray, ...]:
         soc = energy / e_max
-        voc = battery.open_circuit_voltage(soc, float(bat.max_voltage))
+        voc = battery.open_circuit_voltage(soc, filled(bat.max_voltage))
         r = battery.resistance(bat, soc, power)
         i, ok = battery.current(power, voc, r)
         return soc, voc, r, i, ok
@@ -423,14 +423,14 @@ def _point_margins(model: _Model, tr: Trim, e: dict[str, np.ndarray],
     f_thr, f_cur, f_esc = group(pt.forward, "fwd")
     p = e["power"]
     p_max = b["voc"] ** 2 / (4.0 * b["r"])
-    volt = np.where(b["ok"], lower_margin(v_ul, float(bat.cutoff_voltage)),
+    volt = np.where(b["ok"], lower_margin(v_ul, filled(bat.cutoff_voltage)),
                     -(p - p_max) / p_max)
     margins = {
         "stall": tr.margin_stall, "trim": tr.margin_trim,
         "lift_throttle": l_thr, "forward_throttle": f_thr,
         "lift_motor_current": l_cur, "forward_motor_current": f_cur,
         "lift_esc_current": l_esc, "forward_esc_current": f_esc,
-        "voltage": volt, "c_rate": upper_margin(b["c_rate"], float(bat.max_c_rate)),
+        "voltage": volt, "c_rate": upper_margin(b["c_rate"], filled(bat.max_c_rate)),
         "soc": lower_margin(b["soc"], bat.min_soc),
     }
     assert tuple(margins) == POINT_LIMITS
@@ -466,7 +466,7 @@ def _evaluate_chunk(seg: pd.DataFrame, model: _Model, cfg: EvaluationConfig
     # trim against the open-circuit voltage at the start; transitions again against the
     # loaded bus voltage of that first solution
     v_start = float(battery.open_circuit_voltage(np.array(bat.initial_soc),
-                                                 float(bat.max_voltage)))
+                                                 filled(bat.max_voltage)))
     tr = _trim(model, g, modes, np.full(rho.size, v_start))
     e = model.electric(tr.lift_thrust, tr.lift_v_perp, tr.lift_v_par, tr.fwd_thrust,
                        tr.fwd_speed, rho)

@@ -48,6 +48,20 @@ from uamsim.vehicles.model import MIN_SOC_BUS, RotorGroup, Vehicle
 FM_TOLERANCE = 0.05
 
 
+def _forward_fm(g: RotorGroup) -> float:
+    """A forward group's figure of merit (RotorGroup's validator requires one)."""
+    if g.figure_of_merit is None:
+        raise ValueError(f"rotor group {g.name!r}: a forward group needs figure_of_merit")
+    return g.figure_of_merit
+
+
+def _lift_solidity(g: RotorGroup) -> float:
+    """A lift group's blade solidity (RotorGroup's validator requires a chord or solidity)."""
+    if g.solidity is None:
+        raise ValueError(f"rotor group {g.name!r}: a lift group needs its chord or solidity")
+    return g.solidity
+
+
 @dataclass(frozen=True)
 class GroupModel:
     group: RotorGroup
@@ -80,9 +94,9 @@ class GroupModel:
         """Shaft power (W) of one rotor."""
         g = self.group
         if g.role == "forward":
-            return propeller_power(thrust, v_perp, rho, g.disc_area, g.figure_of_merit)
+            return propeller_power(thrust, v_perp, rho, g.disc_area, _forward_fm(g))
         return rotor_power(thrust, rho, g.disc_area, v_perp, v_par, omega * g.radius,
-                           g.solidity, g.blade_cd0, g.induced_power_factor,
+                           _lift_solidity(g), g.blade_cd0, g.induced_power_factor,
                            g.profile_power_factor)
 
     def operate(self, thrust_total: np.ndarray, rho: np.ndarray, v_perp: np.ndarray,
@@ -118,10 +132,10 @@ def _design_point(vehicle: Vehicle, g: RotorGroup) -> tuple[float, float, float,
     args = (np.array(t_d), np.array(rho_d), np.array(g.design_speed), np.array(0.0),
             np.array(omega_d))
     if g.role == "forward":
-        p_d = float(propeller_power(args[0], args[2], args[1], g.disc_area, g.figure_of_merit))
+        p_d = float(propeller_power(args[0], args[2], args[1], g.disc_area, _forward_fm(g)))
     else:
         p_d = float(rotor_power(args[0], args[1], g.disc_area, args[2], 0.0, omega_d * g.radius,
-                                g.solidity, g.blade_cd0, g.induced_power_factor,
+                                _lift_solidity(g), g.blade_cd0, g.induced_power_factor,
                                 g.profile_power_factor))
     return rho_d, omega_d, t_d, p_d
 
@@ -131,7 +145,7 @@ def _hover_fm(vehicle: Vehicle, g: RotorGroup, rho_d: float, omega_d: float, t_d
     if g.role != "lift":
         return None
     ct = t_d / (rho_d * g.disc_area * (omega_d * g.radius) ** 2)
-    fm = hover_figure_of_merit(ct, g.solidity, g.blade_cd0, g.induced_power_factor)
+    fm = hover_figure_of_merit(ct, _lift_solidity(g), g.blade_cd0, g.induced_power_factor)
     if g.figure_of_merit is not None and abs(fm - g.figure_of_merit) > FM_TOLERANCE:
         # the design thrust comes from the take-off mass unless the file states it: say so,
         # or an edit of mass.takeoff reads as a figure-of-merit mistake
