@@ -362,7 +362,7 @@ class Catalog:
         return next((m for m in self.metrics if m.stage == stage and m.derive is None
                      and m.summary_key == summary_key), None)
 
-    def metrics_where(self, **flags: bool) -> tuple[MetricSpec, ...]:
+    def metrics_where(self, **flags: bool | str) -> tuple[MetricSpec, ...]:
         """The metrics with every given flag set as given, e.g. ``compare=True``."""
         return tuple(m for m in self.metrics
                      if all(getattr(m, k) == v for k, v in flags.items()))

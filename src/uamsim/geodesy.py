@@ -77,11 +77,12 @@ def distance(lat1: np.ndarray, lon1: np.ndarray, lat2: np.ndarray,
     """Geodesic distance (m) on WGS 84 between point pairs given in degrees (vectorized)."""
     shape = np.broadcast(np.asarray(lat1), np.asarray(lon1), np.asarray(lat2),
                          np.asarray(lon2)).shape
-    args = [np.broadcast_to(np.asarray(a, dtype=float), shape).ravel()
-            for a in (lon1, lat1, lon2, lat2)]
-    if args[0].size == 1:  # pyproj reads a one-element array as a scalar (NumPy warns)
-        args = [float(a[0]) for a in args]
-    _, _, d = GEOD.inv(*args)
+    lo1, la1, lo2, la2 = (np.broadcast_to(np.asarray(a, dtype=float), shape).ravel()
+                          for a in (lon1, lat1, lon2, lat2))
+    if lo1.size == 1:  # pyproj reads a one-element array as a scalar (NumPy warns)
+        _, _, d = GEOD.inv(float(lo1[0]), float(la1[0]), float(lo2[0]), float(la2[0]))
+    else:
+        _, _, d = GEOD.inv(lo1, la1, lo2, la2)
     return np.asarray(d, dtype=float).reshape(shape)
 
 

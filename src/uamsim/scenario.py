@@ -463,6 +463,7 @@ class Traffic(Section):
     @field_validator("access", "avoidance")
     @classmethod
     def _known_algorithm(cls, value: str, info: ValidationInfo) -> str:
+        assert info.field_name is not None  # None only for model validators, not field ones
         return _registered(info.field_name, value)
 
     @model_validator(mode="after")

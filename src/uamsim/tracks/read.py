@@ -123,8 +123,8 @@ def _pick(frame: pd.DataFrame, key: str, altitude: str | None) -> str | None:
 def normalize(frame: pd.DataFrame, name: str, *, altitude: str | None = None) -> pd.DataFrame:
     """The table with the :data:`COLUMNS` names (InputError naming missing columns); time as
     float seconds (Unix time for datetimes), ``id`` as text, optional columns NaN if absent."""
-    cols = {key: _pick(frame, key, altitude) for key in ALIASES}
-    missing = [key for key in REQUIRED if cols[key] is None]
+    cols = {key: col for key in ALIASES if (col := _pick(frame, key, altitude)) is not None}
+    missing = [key for key in REQUIRED if key not in cols]
     if missing:
         wanted = [altitude if (k == "altitude" and altitude) else " or ".join(ALIASES[k][:3])
                   for k in missing]
@@ -134,9 +134,9 @@ def normalize(frame: pd.DataFrame, name: str, *, altitude: str | None = None) ->
     out = pd.DataFrame({"id": frame[cols["id"]].astype(str).to_numpy(object)})
     out["time"] = _seconds(frame[cols["time"]], name, cols["time"])
     for key in ("lat", "lon", "altitude", "groundspeed", "vertical_rate"):
-        src = cols[key]
+        src = cols.get(key)
         out[key] = np.nan if src is None else _numbers(frame[src], name, src)
-    src = cols["onground"]
+    src = cols.get("onground")
     if src is None:
         out["onground"] = pd.array([pd.NA] * len(out), dtype="boolean")
     else:

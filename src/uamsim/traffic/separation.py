@@ -21,7 +21,8 @@ def step_los(dp: np.ndarray, dv: np.ndarray, dt: float,
 
 
 def _los_components(dpx: np.ndarray, dpy: np.ndarray, dvx: np.ndarray, dvy: np.ndarray,
-                    dt: float, R: float) -> tuple[np.ndarray, ...]:
+                    dt: float,
+                    R: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """step_los on component arrays; IEEE-exact operations in the order the compiled kernel
     (``uamsim.traffic.kernels_numba``) uses, so both give the same bits."""
     a = dvx * dvx + dvy * dvy
