@@ -57,6 +57,14 @@ def _load() -> ModuleType | None:
     return _numba
 
 
+def _compiled() -> ModuleType:
+    """The compiled kernels, for the functions below (run once choose() said numba)."""
+    k = _load()
+    if k is None:
+        raise RuntimeError("the compiled traffic kernels need numba, which does not import here")
+    return k
+
+
 def available() -> bool:
     """Whether the compiled kernels can run here."""
     return _load() is not None
@@ -127,12 +135,12 @@ def build_grid(px: np.ndarray, py: np.ndarray, radius: float, cells_per_radius: 
     cell = max(radius / cells_per_radius, sparse, 1e-6)
     reach = math.ceil(radius / cell)
     nx, ny = int(w / cell) + 1, int(h / cell) + 1
-    order, start = _load().build_grid(_c(px), _c(py), x0, y0, cell, nx, ny)
+    order, start = _compiled().build_grid(_c(px), _c(py), x0, y0, cell, nx, ny)
     return Grid(order, start, nx, ny, reach, cell, x0, y0)
 
 
 def _runner(name: str, n: int, parallel: bool | None):
-    k = _load()
+    k = _compiled()
     if parallel is None:  # NUMBA_NUM_THREADS = 1: one thread, and no fork/join at all
         parallel = n >= PARALLEL_MIN and k.numba.get_num_threads() > 1
     return getattr(k, f"{name}_parallel" if parallel else f"{name}_serial")
@@ -159,7 +167,7 @@ def los(p: np.ndarray, v: np.ndarray, layer: np.ndarray, dt: float, R: float,
     layer closer than ``near``: (i, j, tau_enter, tau_exit, d_min)."""
     grid = build_grid(p[:, 0], p[:, 1], near)
     s = grid.sort
-    return _load().los_grid(grid.order, grid.start, grid.nx, grid.ny, grid.cell, grid.x0,
+    return _compiled().los_grid(grid.order, grid.start, grid.nx, grid.ny, grid.cell, grid.x0,
                             grid.y0, s(p[:, 0]), s(p[:, 1]), s(v[:, 0]), s(v[:, 1]), s(layer),
                             float(dt), float(R), float(near))
 

@@ -19,11 +19,22 @@ for the fork/join of the threads to pay.
 
 from __future__ import annotations
 
+from typing import Literal, TypedDict
+
 import numba  # noqa: F401  (kernels.py asks numba.get_num_threads through it)
 import numpy as np
 from numba import njit, prange
 
-_OPTS = {"cache": True, "error_model": "numpy", "nogil": True}
+
+class _JitOptions(TypedDict):
+    """The options every kernel is compiled with (typed, so njit's overloads match them)."""
+
+    cache: bool
+    error_model: Literal["python", "numpy"]
+    nogil: bool
+
+
+_OPTS: _JitOptions = {"cache": True, "error_model": "numpy", "nogil": True}
 _CHUNK = 256  # agents per parallel work item
 
 
