@@ -176,6 +176,11 @@ class Airspace(Section):
             self.height = self.width
         return self
 
+    @property
+    def extent(self) -> tuple[float, float]:
+        """(width, height) in m: the height, when not given, is the width (a square)."""
+        return self.width, self.width if self.height is None else self.height
+
 
 class FlightRequest(Section):
     """One flight of a ``schedule`` demand: origin, destination and desired departure. The
@@ -196,6 +201,16 @@ class FlightRequest(Section):
             if getattr(self, end) is None and None in xy:
                 raise ValueError(f"give {end}_x and {end}_y, or {end} (a vertiport's name)")
         return self
+
+    @property
+    def ends(self) -> tuple[float, float, float, float]:
+        """(origin_x, origin_y, destination_x, destination_y) in m, once the scenario's loading
+        has placed the vertiports named (uamsim.vertiports)."""
+        ox, oy = self.origin_x, self.origin_y
+        dx, dy = self.destination_x, self.destination_y
+        if ox is None or oy is None or dx is None or dy is None:
+            raise ValueError("a flight's vertiport ends are not placed yet")
+        return ox, oy, dx, dy
 
 
 class TrackUnits(Section):

@@ -190,7 +190,7 @@ def _place(sc: Scenario, ports: list[Any], source: object) -> None:
 
 def _inside(sc: Scenario, ports: list[Any], source: object) -> None:
     """Vertiports lie in the airspace [0, width] x [0, height] (after lat/lon are placed)."""
-    w, h = sc.airspace.width, sc.airspace.height or sc.airspace.width
+    w, h = sc.airspace.extent
     for i, port in enumerate(ports):
         if not (0.0 <= port.x <= w and 0.0 <= port.y <= h):
             file, field = (port._where if port._where is not None

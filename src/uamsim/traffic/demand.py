@@ -46,7 +46,7 @@ def draw_od(sc: Scenario, flight_ids: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 def _perimeter(sc: Scenario, u1: np.ndarray,
                u2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    W, H = sc.airspace.width, sc.airspace.height
+    W, H = sc.airspace.extent
     s = u1 * 2 * (W + H)  # arclength along the perimeter: uniform per metre
     side = np.select([s < W, s < W + H, s < 2 * W + H], [0, 1, 2], 3)
     u = np.select([side == 0, side == 1, side == 2], [s, s - W, s - W - H], s - 2 * W - H)
@@ -80,12 +80,12 @@ def check_demand(sc: Scenario) -> None:
     dem = sc.demand
     if dem.model == "schedule":
         fl = dem.flights
-        lengths = np.array([np.hypot(f.destination_x - f.origin_x,
-                                     f.destination_y - f.origin_y) for f in fl])
+        lengths = np.array([np.hypot(dx - ox, dy - oy) for ox, oy, dx, dy in
+                            (f.ends for f in fl)])
         check_size(sc, lengths)
         return
     if dem.model == "perimeter":
-        span = float(np.hypot(sc.airspace.width, sc.airspace.height))  # corner to corner
+        span = float(np.hypot(*sc.airspace.extent))  # corner to corner
     elif dem.model == "vertiports" and dem.routes:
         o, d, _ = _route_arrays(dem)
         span = float(np.hypot(*(d - o).T).max())  # the farthest listed pair

@@ -117,7 +117,7 @@ def estimate(sc: Scenario, lengths: np.ndarray) -> SizeEstimate:
     elif sc.demand.model != "schedule" and stop.valid_flights is not None:
         flights = max(flights, float(stop.valid_flights) + airborne)
     steps = run_time / tr.dt
-    area = sc.airspace.width * (sc.airspace.height or sc.airspace.width)
+    area = math.prod(sc.airspace.extent)
     radius = max(tr.sensing_radius, tr.min_separation + 2 * tr.v_max * tr.dt)
     pairs = airborne * airborne / 2.0 * min(1.0, math.pi * radius**2 / area)
     # streamed: one row group (and the step that completes it) in memory at a time

@@ -65,7 +65,7 @@ def _expected_agents(sc: Scenario) -> float:
     lvl = sc.traffic.level
     if lvl.mode == "density":
         return float(lvl.n_agents)
-    trip = (sc.airspace.width + sc.airspace.height) / 2 / sc.traffic.v_max
+    trip = sum(sc.airspace.extent) / 2 / sc.traffic.v_max
     return lvl.departures_per_hour / 3600.0 * trip
 
 
@@ -162,11 +162,13 @@ class Simulation:
         self.pair_radius = max(tr.sensing_radius, self.R + 2 * self.v_bound * self.dt)
         self.progress = progress
         self.f = _Flights()
-        self.air = np.zeros(0, dtype=np.int64)  # flight ids of airborne agents
-        self.dest = np.zeros((0, 2))  # their destinations (aligned with air, p and v)
-        self.p = np.zeros((0, 2))
-        self.v = np.zeros((0, 2))
-        self.fresh = np.zeros(0, dtype=bool)  # airborne since this step (envelope: no limit yet)
+        # (np.ndarray: not the shapes NumPy's stubs infer from these empty starts)
+        self.air: np.ndarray = np.zeros(0, dtype=np.int64)  # flight ids of airborne agents
+        self.dest: np.ndarray = np.zeros((0, 2))  # their destinations (aligned with air, p, v)
+        self.p: np.ndarray = np.zeros((0, 2))
+        self.v: np.ndarray = np.zeros((0, 2))
+        # airborne since this step (envelope: no limit yet)
+        self.fresh: np.ndarray = np.zeros(0, dtype=bool)
         self.waiting = np.zeros(0, dtype=np.int64)  # flight ids, creation order
         self.episodes = EpisodeTracker()
         self.traj: list[tuple[np.ndarray, ...]] = []  # trajectory rows not yet handed on
@@ -270,7 +272,7 @@ class Simulation:
         if self.waiting.size == 0:
             return
         if self.strategic is not None:
-            ok = self._planned_departures()
+            ok = self._planned_departures(self.strategic)
         else:
             origins = self.f["orig"][self.waiting]
             tree = cKDTree(self.p) if self.access_needs_tree and self.air.size else None
@@ -292,19 +294,19 @@ class Simulation:
             self.v = np.concatenate([self.v, np.zeros((go.size, 2))])
             self.fresh = np.concatenate([self.fresh, np.ones(go.size, dtype=bool)])
 
-    def _planned_departures(self) -> np.ndarray:
+    def _planned_departures(self, strategic: PlannedAccess) -> np.ndarray:
         """Strategic access: plan the flights that have no plan yet (creation order), cancel
         those without one; the mask of waiting flights whose plan starts now."""
-        new = self.waiting[~self.strategic.has_plan(self.waiting)]
+        new = self.waiting[~strategic.has_plan(self.waiting)]
         if new.size:
-            start = self.strategic.plan(new, self.f["orig"][new], self.f["dest"][new],
+            start = strategic.plan(new, self.f["orig"][new], self.f["dest"][new],
                                         self.f["layer"][new], self.steps)
             cancelled = new[start < 0]
             if cancelled.size:
                 self.f.cols["status"][cancelled] = CANCELLED
                 self.waiting = self.waiting[~np.isin(self.waiting, cancelled)]
                 self._left_system(cancelled)
-        return self.strategic.departures(self.waiting, self.steps)
+        return strategic.departures(self.waiting, self.steps)
 
     def _reorder(self) -> None:
         """Sort the airborne agents by cells half the sensing radius wide (row by row): agents
@@ -407,11 +409,14 @@ class Simulation:
         """Hand the buffered rows to the sink, on a writer thread: Parquet encoding and
         compression release the GIL, so they overlap the next steps (one row group in flight
         at a time, so memory stays bounded)."""
+        sink, writer = self.sink, self._writer
+        if sink is None or writer is None:  # both or neither: the writer is made for the sink
+            raise RuntimeError("trajectory rows flushed without a sink")
         if self.traj:
             cols = [np.concatenate(c) for c in zip(*self.traj, strict=True)]
             table = pa.Table.from_arrays(cols, schema=TRAJECTORIES)
             self._written()
-            self._pending = self._writer.submit(self.sink, table)
+            self._pending = writer.submit(sink, table)
         self.traj, self._traj_rows = [], 0
 
     def _written(self) -> None:
