@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 import pandas as pd
 from scipy.interpolate import RegularGridInterpolator
 
@@ -38,7 +39,7 @@ if TYPE_CHECKING:
 FIELD = "weather.wind.file"
 
 
-def velocity(speed: np.ndarray | float, direction: np.ndarray | float) -> np.ndarray:
+def velocity(speed: npt.ArrayLike, direction: npt.ArrayLike) -> np.ndarray:
     """Wind velocity (east, north) of a wind of ``speed`` from ``direction`` (rad, clockwise
     from north); shape (..., 2)."""
     s, d = np.asarray(speed, dtype=float), np.asarray(direction, dtype=float)

@@ -270,7 +270,10 @@ class Profile(BaseModel):
 
     @property
     def cruise_altitude(self) -> float:
-        return float(self.segment[self.cruise_index].altitude)  # type: ignore[arg-type]
+        altitude = self.segment[self.cruise_index].altitude
+        if altitude is None:  # the segment's validator requires one of a cruise
+            raise ValueError("the cruise segment has no altitude")
+        return float(altitude)
 
     @property
     def uses_stall_speed(self) -> bool:

@@ -41,7 +41,7 @@ def cruise_altitude(sc: Scenario) -> float:
     """The scenario's mission profile's cruise altitude (m)."""
     from uamsim.dilation.stage import profile_of
 
-    return float(next(s.altitude for s in profile_of(sc).segment if s.kind == "cruise"))
+    return profile_of(sc).cruise_altitude
 
 
 def geo_run(run_dir: Path) -> GeoRun:

@@ -79,12 +79,13 @@ def import_tracks(source: Any = None, *, config: Tracks | None = None, dt: float
     t = kept["time"].to_numpy(float)
     lat, lon = kept["lat"].to_numpy(float), kept["lon"].to_numpy(float)
     dup, stale = clean.repeated(ids, t, lat, lon, si["groundspeed"], cfg.stop_speed)
+    start = origin.time if origin is not None and origin.time is not None else \
+        iso_time(float(np.floor(t.min())))  # the instant of t = 0
     if origin is None:
         origin = GeoOrigin(lat=round(float(lat.min() + lat.max()) / 2, 6),
-                           lon=round(float(lon.min() + lon.max()) / 2, 6),
-                           time=iso_time(float(np.floor(t.min()))))
+                           lon=round(float(lon.min() + lon.max()) / 2, 6), time=start)
     elif origin.time is None:
-        origin = origin.model_copy(update={"time": iso_time(float(np.floor(t.min())))})
+        origin = origin.model_copy(update={"time": start})
     plane = LocalPlane(origin.lat, origin.lon)
     keep = ~dup & ~stale
     codes = pd.factorize(ids, sort=True)[0]
@@ -110,7 +111,7 @@ def import_tracks(source: Any = None, *, config: Tracks | None = None, dt: float
                          f"none of {cfg.min_duration:g} s or more (demand.tracks.min_duration)")
     if check_size is not None:
         check_size(s.t[missions.first], s.t[missions.last])
-    flights, trajectories = build_tables(s, x, y, missions, dt, unix_time(origin.time))
+    flights, trajectories = build_tables(s, x, y, missions, dt, unix_time(start))
     summary = {
         "source": name,
         "rows": int(len(raw)),

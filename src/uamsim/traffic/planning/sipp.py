@@ -161,7 +161,8 @@ def plan_sipp(req: PlanRequest, index: PlanIndex,
         if expansions > opt.max_expansions:
             return None
         xa = iv.pos(cell)
-        moves = []  # (target cell or None, duration, velocity)
+        moves: list[tuple[tuple[int, int] | None, int, np.ndarray]] = []  # (target cell or
+        #                                                    None, duration, velocity)
         if cell == goal:
             if dur_last == 0:
                 return _plan(nodes, ni, iv, d, req.k0)

@@ -46,11 +46,16 @@ SciTech 2019, AIAA 2019-0526: touchdown/lift-off pads, stands, pad and turnaroun
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pandas as pd
 
 from uamsim.scenario import Scenario
 from uamsim.traffic.terminal.layout import Layout, bearing, clamp_bearing, in_sector, unit
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 #: terminal phases of a flight (``phase`` array)
 GROUND, DEPARTING, EN_ROUTE, TO_HOLD, HOLDING, CLEARED = 0, 1, 2, 3, 4, 5
@@ -91,7 +96,7 @@ class Terminal:
         self.last_departure = np.full(layout.n, -np.inf)
         self.ops: list[tuple[np.ndarray, ...]] = []
         self.queue: list[tuple[float, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
-        self._port_tree = None
+        self._port_tree: cKDTree | None = None  # built on the first lookup
 
     # ---------------------------------------------------------------- per-flight state
     _SPEC = {"o_port": (np.int64, UNKNOWN), "d_port": (np.int64, UNKNOWN),
