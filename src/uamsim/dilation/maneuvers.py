@@ -19,6 +19,8 @@ envelope's rate and its ``note`` says so.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pandas as pd
 
@@ -109,11 +111,11 @@ SHARE = 0.999
 _SPEEDS = np.linspace(0.0, 1.0, 5)  # where between the two airspeeds a capability is taken
 
 
-def _least(rate: object, va: np.ndarray, vb: np.ndarray) -> np.ndarray:
+def _least(rate: Callable[[np.ndarray], np.ndarray], va: np.ndarray, vb: np.ndarray) -> np.ndarray:
     """The smallest of ``rate(v)`` over airspeeds from ``va`` to ``vb`` (5 points: the drag
     polar is smooth over a maneuver's few m/s)."""
     vs = va[None, :] + (vb - va)[None, :] * _SPEEDS[:, None]
-    return np.min([rate(v) for v in vs], axis=0)  # type: ignore[operator]
+    return np.min([rate(v) for v in vs], axis=0)
 
 
 def _duration(envelope: FlightEnvelope, layer: np.ndarray, va: np.ndarray, vb: np.ndarray,

@@ -14,7 +14,7 @@ import numpy as np
 
 from uamsim.counter_rng import DEMAND_STREAM, uniforms
 from uamsim.errors import InputError
-from uamsim.scenario import Scenario
+from uamsim.scenario import Demand, Scenario
 from uamsim.traffic.limits import check_size
 
 _MAX_REDRAWS = 1000
@@ -142,13 +142,13 @@ def _vertiports(sc: Scenario, u1: np.ndarray,
 _ROUTES: dict[int, tuple[list, np.ndarray, np.ndarray, np.ndarray]] = {}
 
 
-def _route_arrays(dem: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _route_arrays(dem: Demand) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Origin and destination positions of the listed routes and their cumulative
     normalized weights, built once per route list."""
-    routes = dem.routes  # type: ignore[attr-defined]
+    routes = dem.routes
     cached = _ROUTES.get(id(routes))
     if cached is None or cached[0] is not routes:
-        xy = {p.name: (p.x, p.y) for p in dem.vertiports}  # type: ignore[attr-defined]
+        xy = {p.name: (p.x, p.y) for p in dem.vertiports}
         o = np.array([xy[r.origin] for r in routes], dtype=float)
         d = np.array([xy[r.destination] for r in routes], dtype=float)
         w = np.array([r.weight for r in routes])
