@@ -14,7 +14,7 @@ import numpy as np
 
 from uamsim.counter_rng import DEMAND_STREAM, uniforms
 from uamsim.errors import InputError
-from uamsim.scenario import Scenario
+from uamsim.scenario import Demand, Scenario
 from uamsim.traffic.limits import check_size
 
 _MAX_REDRAWS = 1000
@@ -46,7 +46,7 @@ def draw_od(sc: Scenario, flight_ids: np.ndarray) -> tuple[np.ndarray, np.ndarra
 
 def _perimeter(sc: Scenario, u1: np.ndarray,
                u2: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    W, H = sc.airspace.width, sc.airspace.height
+    W, H = sc.airspace.extent
     s = u1 * 2 * (W + H)  # arclength along the perimeter: uniform per metre
     side = np.select([s < W, s < W + H, s < 2 * W + H], [0, 1, 2], 3)
     u = np.select([side == 0, side == 1, side == 2], [s, s - W, s - W - H], s - 2 * W - H)
@@ -80,12 +80,12 @@ def check_demand(sc: Scenario) -> None:
     dem = sc.demand
     if dem.model == "schedule":
         fl = dem.flights
-        lengths = np.array([np.hypot(f.destination_x - f.origin_x,
-                                     f.destination_y - f.origin_y) for f in fl])
+        lengths = np.array([np.hypot(dx - ox, dy - oy) for ox, oy, dx, dy in
+                            (f.ends for f in fl)])
         check_size(sc, lengths)
         return
     if dem.model == "perimeter":
-        span = float(np.hypot(sc.airspace.width, sc.airspace.height))  # corner to corner
+        span = float(np.hypot(*sc.airspace.extent))  # corner to corner
     elif dem.model == "vertiports" and dem.routes:
         o, d, _ = _route_arrays(dem)
         span = float(np.hypot(*(d - o).T).max())  # the farthest listed pair
@@ -142,13 +142,13 @@ def _vertiports(sc: Scenario, u1: np.ndarray,
 _ROUTES: dict[int, tuple[list, np.ndarray, np.ndarray, np.ndarray]] = {}
 
 
-def _route_arrays(dem: object) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _route_arrays(dem: Demand) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Origin and destination positions of the listed routes and their cumulative
     normalized weights, built once per route list."""
-    routes = dem.routes  # type: ignore[attr-defined]
+    routes = dem.routes
     cached = _ROUTES.get(id(routes))
     if cached is None or cached[0] is not routes:
-        xy = {p.name: (p.x, p.y) for p in dem.vertiports}  # type: ignore[attr-defined]
+        xy = {p.name: (p.x, p.y) for p in dem.vertiports}
         o = np.array([xy[r.origin] for r in routes], dtype=float)
         d = np.array([xy[r.destination] for r in routes], dtype=float)
         w = np.array([r.weight for r in routes])
