@@ -99,3 +99,60 @@ def sizing_voltage_by_hand(vehicle, p_shaft_design: float, group) -> float:
     v_oc = voc(bat.min_soc, bat.max_voltage)
     r = bat.resistance * chen_factor(bat.min_soc)
     return v_oc - battery_current(p_bus, v_oc, r) * r
+
+
+def lift_motor_by_hand(vehicle, thrust: float, rho: float, v_climb: float = 0.0
+                       ) -> tuple[float, float]:
+    """(current A, voltage V) of one lift motor whose rotor gives ``thrust`` (N) in axial flow
+    ``v_climb`` at density ``rho``: fixed-pitch tip speed tip_d sqrt((T / T_d) (rho_d / rho)),
+    shaft power T (V_c + kappa v_i) + P0, the motor sized by hand at the loaded bus of the
+    min-SOC rule; i = Q Kv + i0 (at the design point itself i = P_d / (eta V_n))."""
+    g = vehicle.lift_group
+    d = lift_design(vehicle)
+    tip = d["tip_d"] * math.sqrt(thrust / d["t_d"] * d["rho_d"] / rho)
+    p = rotor_hover_power(thrust, rho, d["area"], tip, g.solidity, g.blade_cd0,
+                          g.induced_power_factor, v_climb)
+    m = g.motor
+    volts = sizing_voltage_by_hand(vehicle, d["p_d"], g)
+    kv, r = motor_constants(m.efficiency, volts, m.no_load_current, d["omega_d"], d["p_d"])
+    return motor_point(kv, r, m.no_load_current, tip / g.radius, p)
+
+
+def lift_design_current(vehicle) -> float:
+    """The lift motors' default continuous rating: the design-point current P_d / (eta V_n)."""
+    g = vehicle.lift_group
+    d = lift_design(vehicle)
+    return d["p_d"] / (g.motor.efficiency * sizing_voltage_by_hand(vehicle, d["p_d"], g))
+
+
+def cora_cruise_by_hand(cora, h: float, v: float) -> dict[str, float]:
+    """Level flight of the packaged Cora at altitude ``h`` and speed ``v``: C_L = W / (q S),
+    C_D = 0.0286 + 0.0243 + k C_L^2 with k = 1 / (pi 10.76 0.636) + 0.388 x 0.0286 = 0.0576
+    (SUAVE's polar); propeller power D (V + v_i) / FM (FM 0.88); the fixed-pitch propeller's
+    speed from blade-element theory (thrust coefficient linear in the inflow, design blade
+    C_l 0.7: tests/test_performance_propeller.py); the motor sized by hand (eta 0.95, i0 2 A,
+    min-SOC bus), i = Q Kv + i0; bus power V i / 0.95 + 200 W avionics."""
+    rho, _ = isa(h)
+    q = 0.5 * rho * v**2
+    cl = cora.mass.takeoff * G / (q * 10.76)
+    k = 1 / (math.pi * 10.76 * 0.636) + 0.388 * 0.0286
+    drag = q * 10.76 * (0.0286 + 0.0243 + k * cl**2)
+    prop = cora.forward_group
+    area = math.pi * prop.radius**2
+    vi = -v / 2 + math.sqrt(v**2 / 4 + drag / (2 * rho * area))
+    p_prop = drag * (v + vi) / 0.88
+    rho_d, a_d = isa(prop.design_altitude)
+    tip_d = prop.design_tip_mach * a_d
+    vd, td = prop.design_speed, prop.design_thrust
+    vi_d = -vd / 2 + math.sqrt(vd**2 / 4 + td / (2 * rho_d * area))
+    ct_d = td / (rho_d * area * tip_d**2)
+    lam0 = (vd + vi_d) / tip_d + 2 * 0.7 / (3 * 2 * math.pi)
+    slope = 3 * 2 * math.pi * ct_d / (2 * 0.7)
+    u, load = v + vi, drag / (rho * area)
+    omega = (u + math.sqrt(u**2 + 4 * lam0 * load / slope)) / (2 * lam0) / prop.radius
+    p_d = td * (vd + vi_d) / 0.88
+    volts = sizing_voltage_by_hand(cora, p_d, prop)
+    kv, r = motor_constants(0.95, volts, 2.0, tip_d / prop.radius, p_d)
+    i, vm = motor_point(kv, r, 2.0, omega, p_prop)
+    return dict(rho=rho, k=k, drag=drag, area=area, p_prop=p_prop, omega=omega, i=i, vm=vm,
+                p_elec=vm * i / 0.95 + 200.0, design_current=p_d / (0.95 * volts))

@@ -10,8 +10,11 @@ import pandas as pd
 import pytest
 from hand_calc import (
     G,
+    cora_cruise_by_hand,
     isa,
     lift_design,
+    lift_design_current,
+    lift_motor_by_hand,
     motor_constants,
     motor_point,
     rotor_hover_power,
@@ -23,6 +26,7 @@ from uamsim.performance import evaluate, rotor
 from uamsim.performance.motor import size_motor
 from uamsim.performance.propeller import propeller_power
 from uamsim.performance.solver.powertrain import powertrain
+from uamsim.resources import resolve
 from uamsim.vehicles import load_vehicle
 
 
@@ -106,43 +110,19 @@ def test_hover_power_by_hand(name):
 
 
 def test_cruise_110mph_1500ft(cora):
-    """Level at 110 mph, 1500 ft: C_L = W / (q S), C_D = 0.0286 + 0.0243 + k C_L^2 with
-    k = 1 / (pi 10.76 0.636) + 0.388 x 0.0286 = 0.0576 (SUAVE's polar); propeller power
-    D (V + v_i) / FM; the blade-element propeller speed; the motor by hand."""
+    """Level at 110 mph, 1500 ft, by hand (hand_calc.cora_cruise_by_hand): SUAVE's polar,
+    propeller power D (V + v_i) / FM, the blade-element propeller speed, the motor."""
     h, v = 1500 * FT, 110 * MPH
     seg = pd.DataFrame([seg_row("cruise", 60.0, h, h, v, v, 0.0, 0.0)])
     res = evaluate(seg, cora)
-    rho, _ = isa(h)
-    q = 0.5 * rho * v**2
-    cl = cora.mass.takeoff * G / (q * 10.76)
-    k = 1 / (math.pi * 10.76 * 0.636) + 0.388 * 0.0286
-    assert k == pytest.approx(0.0576, rel=1e-3)
-    drag = q * 10.76 * (0.0286 + 0.0243 + k * cl**2)
-    prop = cora.forward_group
-    area = math.pi * prop.radius**2
-    vi = -v / 2 + math.sqrt(v**2 / 4 + drag / (2 * rho * area))
-    p_prop = drag * (v + vi) / 0.88
-    p_model_prop = float(propeller_power(np.array(drag), np.array(v), np.array(rho), area,
-                                         0.88))
-    assert p_model_prop == pytest.approx(p_prop, rel=1e-9)
-    # fixed-pitch propeller speed from blade-element theory (tests/test_performance_propeller)
-    rho_d, a_d = isa(prop.design_altitude)
-    tip_d = prop.design_tip_mach * a_d
-    vd, td = prop.design_speed, prop.design_thrust
-    vi_d = -vd / 2 + math.sqrt(vd**2 / 4 + td / (2 * rho_d * area))
-    ct_d = td / (rho_d * area * tip_d**2)
-    lam0 = (vd + vi_d) / tip_d + 2 * 0.7 / (3 * 2 * math.pi)
-    slope = 3 * 2 * math.pi * ct_d / (2 * 0.7)
-    u, load = v + vi, drag / (rho * area)
-    omega = (u + math.sqrt(u**2 + 4 * lam0 * load / slope)) / (2 * lam0) / prop.radius
-    assert 125 < omega < 140
-    p_d = td * (vd + vi_d) / 0.88
-    volts = sizing_voltage_by_hand(cora, p_d, prop)
-    kv, r = motor_constants(0.95, volts, 2.0, tip_d / prop.radius, p_d)
-    i, vm = motor_point(kv, r, 2.0, omega, p_prop)
-    p_elec = vm * i / 0.95 + 200.0
+    c = cora_cruise_by_hand(cora, h, v)
+    assert c["k"] == pytest.approx(0.0576, rel=1e-3)
+    p_model_prop = float(propeller_power(np.array(c["drag"]), np.array(v), np.array(c["rho"]),
+                                         c["area"], 0.88))
+    assert p_model_prop == pytest.approx(c["p_prop"], rel=1e-9)
+    assert 125 < c["omega"] < 140
     p_out = res.timeseries["power"].to_numpy()
-    assert np.allclose(p_out, p_elec, rtol=0.002)
+    assert np.allclose(p_out, c["p_elec"], rtol=0.002)
     assert 70e3 <= p_out.mean() <= 95e3
     assert (res.timeseries["lift_throttle"] == 0).all()
     assert res.segment_results["feasible"].all()
@@ -313,3 +293,137 @@ def test_hover_descent_power_vortex_ring_fit_by_hand(cora):
                             rotor_hover_power(t, rho, d["area"], tip, g.solidity, 0.01, 1.15))
     assert (res.timeseries["power"] < 12 * vm_h * i_h / 0.95).all()
     assert 0.9 < lam < 1.2
+
+
+# ---------------------------------------------------------------- motor and ESC limits
+def cora_file(tmp_path, lift: dict[str, str] | None = None,
+              forward: dict[str, str] | None = None):
+    """The packaged Cora written as a vehicle file with ``key = value`` lines added to its
+    lift and forward [rotors.motor] tables (keys the packaged file does not set)."""
+    text = resolve("vehicles", "lift_cruise_cora").read_text(encoding="utf-8")
+    head, lift_part, fwd_part = text.split("[rotors.motor]\n")
+    for extra in (lift or {}), (forward or {}):
+        assert not any(f"\n{k} =" in text for k in extra)
+    lines = ["".join(f"{k} = {v}\n" for k, v in (d or {}).items()) for d in (lift, forward)]
+    path = tmp_path / "cora_limits.toml"
+    path.write_text(head + "[rotors.motor]\n" + lines[0] + lift_part + "[rotors.motor]\n"
+                    + lines[1] + fwd_part, encoding="utf-8")
+    return load_vehicle(path)
+
+
+def _hover(dur: float = 10.0) -> pd.DataFrame:
+    return pd.DataFrame([seg_row("hover_climb", dur, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)])
+
+
+def test_hover_motor_current_and_margins_by_hand(cora):
+    """Hover at sea level: each lift rotor carries W/12 = 1111.3 x 9.807 / 12 = 908 N (design
+    point W/11 = 991 N at 500 ft/min, 20 ft). Current i = Q Kv + i0 of the motor sized by hand
+    (hand_calc.lift_motor_by_hand: about 48.6 A); the continuous rating is the design-point
+    current P_d / (eta V_n) = 18.6 kW / (0.85 x 393 V) = 55.8 A, the peak 1.5 x 55.8 =
+    83.7 A. Constant current, so the RMS is i: continuous margin 1 - 48.6 / 55.8 = 0.13,
+    peak margin 1 - 48.6 / 83.7 = 0.42; no ESC rating in the file: no ESC margin."""
+    i, _ = lift_motor_by_hand(cora, cora.mass.takeoff * G / 12, isa(0.0)[0])
+    i_cont = lift_design_current(cora)
+    assert 45 < i < 52 and 54 < i_cont < 58   # the magnitudes stated above
+    res = evaluate(_hover(), cora)
+    sr = res.segment_results.iloc[0]
+    assert np.allclose(res.timeseries["lift_motor_current"], i, rtol=1e-3)
+    assert sr["margin_lift_motor_continuous"] == pytest.approx(1 - i / i_cont, rel=1e-3)
+    assert sr["margin_lift_motor_current"] == pytest.approx(1 - i / (1.5 * i_cont), rel=1e-3)
+    assert np.isnan(sr["margin_lift_esc_current"])
+    assert sr["feasible"] and sr["binding_limit"] == "lift_motor_continuous"
+
+
+def test_continuous_margin_is_the_rms_and_peak_the_largest_current(cora):
+    """Hover climb accelerating from 0 to 500 ft/min (2.54 m/s) in 4 s: thrust per rotor
+    m (g + a_z) / 12 with a_z = 0.635 m/s^2 is constant, the climb speed w = a_z t grows, so
+    the power T (w + kappa v_i) + P0 and the current grow along the segment. At the 9 points
+    t_k = k/2 s (h_k = a_z t_k^2 / 2): continuous margin 1 - I_rms / I_cont with
+    I_rms^2 = trapezoid of i^2 over 4 s; peak margin 1 - max i / (1.5 I_cont)."""
+    dur, w1 = 4.0, 500 * FT / 60
+    az = w1 / dur
+    seg = pd.DataFrame([seg_row("hover_climb", dur, 0.0, 0.5 * az * dur**2, 0.0, 0.0, 0.0,
+                                w1)])
+    res = evaluate(seg, cora)
+    t = np.linspace(0.0, dur, 9)
+    thrust = cora.mass.takeoff * (G + az) / 12
+    i = np.array([lift_motor_by_hand(cora, thrust, isa(0.5 * az * tk**2)[0], az * tk)[0]
+                  for tk in t])
+    assert np.allclose(res.timeseries["lift_motor_current"], i, rtol=1e-3)
+    rms = math.sqrt(np.sum(0.5 * (i[1:] ** 2 + i[:-1] ** 2) * np.diff(t)) / dur)
+    i_cont = lift_design_current(cora)
+    sr = res.segment_results.iloc[0]
+    assert sr["margin_lift_motor_continuous"] == pytest.approx(1 - rms / i_cont, rel=1e-3)
+    assert sr["margin_lift_motor_current"] == pytest.approx(1 - i.max() / (1.5 * i_cont),
+                                                            rel=1e-3)
+    # the test tells the RMS from the largest and the first current
+    assert abs(rms - i.max()) > 0.01 * rms and abs(rms - i[0]) > 0.01 * rms
+
+
+@pytest.mark.parametrize("ratio, feasible", [(0.95, False), (1.05, True)])
+def test_lift_esc_rating_from_the_vehicle_file(cora, tmp_path, ratio, feasible):
+    """An ESC rated below the hover current (48.6 A by hand, above) fails the hover at its
+    first point with reason lift_esc_current, margin 1 - i / I_esc = 1 - 1 / 0.95 = -0.053;
+    rated 5 % above it the hover is feasible with margin 1 - 1 / 1.05 = 0.048. Motor limits
+    (throttle 0.80, 83.7 A peak) are not reached, so the ESC is the first limit broken."""
+    i, _ = lift_motor_by_hand(cora, cora.mass.takeoff * G / 12, isa(0.0)[0])
+    esc = round(ratio * i, 2)
+    v = cora_file(tmp_path, lift={"esc_max_current": f'"{esc} A"'})
+    assert v.lift_group.motor.esc_max_current == esc
+    sr = evaluate(_hover(), v).segment_results.iloc[0]
+    assert sr["margin_lift_esc_current"] == pytest.approx(1 - i / esc, rel=1e-2)
+    assert sr["feasible"] == feasible
+    if not feasible:
+        assert sr["reason"] == "lift_esc_current" and sr["t_fail"] == 0.0
+        assert sr["binding_limit"] == "lift_esc_current"
+    else:
+        assert sr["reason"] == ""
+
+
+def test_lift_peak_and_continuous_ratings_from_the_vehicle_file(cora, tmp_path):
+    """Hover current i = 48.6 A (by hand). With continuous_current = i / 1.6 = 30.4 A the
+    peak is 1.5 x 30.4 = 45.6 A < i: reason lift_motor_current (a point limit, before the
+    per-segment continuous one), margin 1 - 1.6 / 1.5 = -0.067. With continuous_current =
+    i / 1.2 = 40.5 A the peak 60.7 A holds (margin 1 - 1.2 / 1.5 = 0.2) but the RMS does not:
+    reason lift_motor_continuous, margin 1 - 1.2 = -0.2, t_fail the segment's end."""
+    i, _ = lift_motor_by_hand(cora, cora.mass.takeoff * G / 12, isa(0.0)[0])
+    peak = cora_file(tmp_path, lift={"continuous_current": f'"{i / 1.6:.4f} A"'})
+    sr = evaluate(_hover(), peak).segment_results.iloc[0]
+    assert not sr["feasible"] and sr["reason"] == "lift_motor_current"
+    assert sr["t_fail"] == 0.0
+    assert sr["margin_lift_motor_current"] == pytest.approx(1 - 1.6 / 1.5, abs=1e-3)
+    cont = cora_file(tmp_path, lift={"continuous_current": f'"{i / 1.2:.4f} A"'})
+    sr = evaluate(_hover(), cont).segment_results.iloc[0]
+    assert not sr["feasible"] and sr["reason"] == "lift_motor_continuous"
+    assert sr["t_fail"] == 10.0
+    assert sr["margin_lift_motor_current"] == pytest.approx(1 - 1.2 / 1.5, abs=1e-3)
+    assert sr["margin_lift_motor_continuous"] == pytest.approx(1 - 1.2, abs=1e-3)
+
+
+@pytest.mark.parametrize("field, reason, ratio", [
+    ("continuous_current", "forward_motor_current", 1.6),   # peak 1.5 / 1.6 of the current
+    ("esc_max_current", "forward_esc_current", 1 / 0.95),   # ESC 0.95 of the current
+])
+def test_forward_motor_ratings_from_the_vehicle_file(cora, tmp_path, field, reason, ratio):
+    """Cruise at 110 mph, 1500 ft: the propeller motor's current by hand
+    (hand_calc.cora_cruise_by_hand: D = 1.26 kN, shaft power D (V + v_i) / 0.88 = 74 kW,
+    i = Q Kv + i0 = 226 A). The default continuous rating is its design-point current
+    P_d / (0.95 V_n) = 500 A (3054 N at 110 mph, 1000 ft), and the margins follow it:
+    1 - 226 / 500 = 0.55 continuous, 1 - 226 / 750 = 0.70 peak; a peak (1.5 x continuous)
+    or an ESC rating in the file below the cruise current fails the cruise with that limit's
+    reason, margin 1 - 1.6 / 1.5 = -0.067 or 1 - 1 / 0.95 = -0.053."""
+    h, v = 1500 * FT, 110 * MPH
+    seg = pd.DataFrame([seg_row("cruise", 60.0, h, h, v, v, 0.0, 0.0)])
+    c = cora_cruise_by_hand(cora, h, v)
+    assert 220 < c["i"] < 232 and 490 < c["design_current"] < 510   # as stated above
+    sr = evaluate(seg, cora).segment_results.iloc[0]
+    assert sr["margin_forward_motor_continuous"] == pytest.approx(
+        1 - c["i"] / c["design_current"], rel=1e-2)
+    assert sr["margin_forward_motor_current"] == pytest.approx(
+        1 - c["i"] / (1.5 * c["design_current"]), rel=1e-2)
+    limited = cora_file(tmp_path, forward={field: f'"{c["i"] / ratio:.4f} A"'})
+    sr = evaluate(seg, limited).segment_results.iloc[0]
+    assert not sr["feasible"] and sr["reason"] == reason and sr["t_fail"] == 0.0
+    expect = 1 - 1.6 / 1.5 if reason == "forward_motor_current" else 1 - 1 / 0.95
+    assert sr[f"margin_{reason}"] == pytest.approx(expect, abs=2e-3)
+    assert np.isnan(sr["margin_lift_motor_current"])   # lift rotors stopped in cruise
