@@ -296,6 +296,31 @@ def test_read_only_output_folder_is_one_line(tmp_path):
         ro.chmod(0o755)
 
 
+def _deny(monkeypatch, cls, name, blocked):
+    """``cls.name`` (a path method) raising EACCES as the kernel does for a user without write
+    permission, for the paths ``blocked`` says: root ignores permissions, this does not."""
+    import errno
+
+    real = getattr(cls, name)
+
+    def denied(self, *args, **kwargs):
+        if blocked(Path(self)):
+            raise PermissionError(errno.EACCES, "Permission denied", str(self))
+        return real(self, *args, **kwargs)
+
+    monkeypatch.setattr(cls, name, denied)
+
+
+def test_read_only_output_folder_is_one_line_also_as_root(tmp_path, monkeypatch):
+    """The run directory cannot be made inside a folder without write permission: one line
+    naming it, exit 2, nothing made (the folder's mkdir refused as for a non-root user)."""
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    _deny(monkeypatch, Path, "mkdir", lambda p: ro in p.parents)
+    one_line(invoke("traffic", tiny(tmp_path), "-o", ro / "run"), "ro", "ermission denied")
+    assert list(ro.iterdir()) == []
+
+
 def test_read_only_file_system_error_is_one_line(tmp_path, monkeypatch):
     """EROFS / EACCES from deep inside a stage: one line, exit 2 (also for root)."""
     import errno
@@ -384,6 +409,37 @@ def test_read_only_report_is_refused_and_leaves_nothing(tmp_path):
         assert not list(run.glob(".report-*"))
     finally:
         (run / "report").chmod(0o755)
+
+
+def test_read_only_report_is_refused_and_leaves_nothing_also_as_root(tmp_path, monkeypatch):
+    """As root, os.access says a mode-555 report/ is writable, so the two ways a read-only
+    report/ shows are injected: the access check refusing it (refused before anything is
+    built), and its rename to the old-report folder failing with EACCES after the new report
+    was built (one line; the old report kept, the new one's temporary folder removed)."""
+    import uamsim.report.stage as stage
+
+    run = tmp_path / "run"
+    assert invoke("run", tiny(tmp_path), "-o", run).exit_code == 0
+    report = run / "report"
+    before = {p.name: p.read_bytes() for p in report.iterdir() if p.is_file()}
+    assert "index.html" in before
+    real_access = os.access
+
+    def access(path, mode, **kw):
+        if Path(path) == report and mode & os.W_OK:
+            return False
+        return real_access(path, mode, **kw)
+
+    with monkeypatch.context() as m:
+        m.setattr(stage.os, "access", access)
+        one_line(invoke("report", run), "report", "read-only")
+    assert {p.name: p.read_bytes() for p in report.iterdir() if p.is_file()} == before
+    assert not list(run.glob(".report-*"))
+
+    _deny(monkeypatch, Path, "rename", lambda p: p == report)
+    one_line(invoke("report", run), "report", "ermission denied")
+    assert {p.name: p.read_bytes() for p in report.iterdir() if p.is_file()} == before
+    assert not list(run.glob(".report-*"))
 
 
 # ---------------------------------------------------------------- 11: damaged tables
