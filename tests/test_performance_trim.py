@@ -176,3 +176,95 @@ def test_cruise_speed_steps_are_level_flight(cora):
     seg = paper_mission(0, [(110 * MPH, 60.0)])
     sr = evaluate(seg, cora).segment_results.set_index("segment")
     assert sr.loc["cruise", "margin_trim"] == pytest.approx(1.0, rel=1e-9)
+
+
+def _brute_force(v, rho, u, w, ax, az, v_bus, price, step_deg=0.05):
+    """Every attitude on a fine grid (``step_deg``) within the pitch limits, priced with the
+    model's power, the force balance written here: C_L = a (theta - gamma - alpha_0) within
+    +-C_L,tr; D = q S (C_D0 + dC_D + k C_L^2); F_x = m a_x + L sin g + D cos g,
+    F_z = m (a_z + g) - L cos g + D sin g; T_p = F_x cos th + F_z sin th,
+    T_l = -F_x sin th + F_z cos th; admissible T_l >= 0 and T_p >= -0.3 q A_prop. Returns
+    (attitudes, power: inf where not admissible or beyond a motor's limit)."""
+    wing, m = v.wing, v.mass.takeoff
+    lim = v.limits
+    theta = np.radians(np.arange(math.degrees(lim.min_pitch), math.degrees(lim.max_pitch)
+                                 + 1e-9, step_deg))
+    speed = math.hypot(u, w)
+    gam = math.atan2(w, u)
+    q = 0.5 * rho * speed**2
+    cl = np.clip(wing.lift_slope * (theta - gam - wing.zero_lift_angle),
+                 -wing.transition_cl_max, wing.transition_cl_max)
+    lift = q * wing.area * cl
+    drag = q * wing.area * (wing.cd0 + wing.cd_extra + wing.k_induced * cl**2)
+    fx = m * ax + lift * math.sin(gam) + drag * math.cos(gam)
+    fz = m * (az + G) - lift * math.cos(gam) + drag * math.sin(gam)
+    t_p = fx * np.cos(theta) + fz * np.sin(theta)
+    t_l = -fx * np.sin(theta) + fz * np.cos(theta)
+    d_wm = v.forward_group.windmill_drag_coefficient * q * v.forward_group.disc_area
+    ok = (t_l >= 0) & (t_p >= -d_wm)
+    n = theta.size
+    p = price(np.maximum(t_l, 0.0), -u * np.sin(theta) + w * np.cos(theta),
+              np.abs(u * np.cos(theta) + w * np.sin(theta)), np.maximum(t_p, 0.0),
+              u * np.cos(theta) + w * np.sin(theta), np.full(n, rho), np.full(n, v_bus))
+    within = ok & (np.maximum(p["lift_load"], p["fwd_load"]) <= 1.0)
+    return theta, np.where(within, p["power"], np.inf)
+
+
+def _resolution_bound(p: np.ndarray, k: int, width: int) -> float:
+    """max over s in 0..width of min(p[k - s], p[k - s + width]) (an index out of range or an
+    attitude beyond a limit does not count: inf), the most a grid of spacing ``width`` steps
+    can miss the optimum p[k] by, whatever its offset."""
+    def at(j: int) -> float:
+        return float(p[j]) if 0 <= j < p.size else math.inf
+
+    return max(min(at(k - s), at(k - s + width)) for s in range(width + 1))
+
+
+def _transition_points(cora):
+    """(rho, u, w, a_x, a_z, bus voltage) of a paper mission's transition points (9 per
+    segment, at the evaluation's bus voltage) and of a few set by hand: a slow and a fast
+    acceleration in a climb, a deceleration in a descent, level flight near the stall."""
+    seg = paper_mission(0, [(44.0, 60.0)])
+    ts = evaluate(seg, cora).timeseries
+    pts = []
+    for kind in ("transition_climb", "transition_descent"):
+        s = seg[seg["segment"] == kind].iloc[0]
+        dur = s["t_end"] - s["t_start"]
+        tau = np.linspace(0, 1, 9)
+        at = ts[ts["segment"] == kind]
+        for k in range(9):
+            pts.append((isa(at["altitude"].iloc[k])[0],
+                        s["speed_start"] + (s["speed_end"] - s["speed_start"]) * tau[k],
+                        s["vs_start"] + (s["vs_end"] - s["vs_start"]) * tau[k],
+                        (s["speed_end"] - s["speed_start"]) / dur,
+                        (s["vs_end"] - s["vs_start"]) / dur, at["voltage"].iloc[k]))
+    rho = isa(30.0)[0]
+    pts += [(rho, 8.0, 2.54, 0.5, 0.0, 470.0), (rho, 20.0, 2.54, 1.5, 0.0, 470.0),
+            (rho, 15.0, -2.54, -0.8, 0.0, 470.0), (rho, 35.0, 0.0, 0.0, 0.0, 470.0)]
+    return pts
+
+
+def test_transition_trim_is_the_least_power_attitude_within_its_resolution(cora):
+    """At each transition point the trim's attitude (a 2 deg grid refined to 0.5 deg around
+    its best) costs no more power than the best of a 0.05 deg brute-force sweep, beyond what
+    the refinement's resolution allows: a 0.5 deg grid has two attitudes bracketing the
+    sweep's optimum theta*, theta* - s and theta* - s + 0.5 deg for some s in [0, 0.5 deg],
+    so the trim's power is at most max over s of min(P(theta* - s), P(theta* - s + 0.5)),
+    plus round-off; and at least the sweep's best (the sweep is the finer search)."""
+    price = _price(cora)
+    n_interior = 0
+    for rho, u, w, ax, az, v_bus in _transition_points(cora):
+        tr = trim.transition(cora, *(np.array([x]) for x in (rho, u, w, ax, az, v_bus)),
+                             price)
+        chosen = float(price(tr.lift_thrust, tr.lift_v_perp, tr.lift_v_par, tr.fwd_thrust,
+                             tr.fwd_speed, np.array([rho]), np.array([v_bus]))["power"][0])
+        theta, p = _brute_force(cora, rho, u, w, ax, az, v_bus, price)
+        assert np.isfinite(p).any(), (u, w, ax)   # an attitude within the limits exists
+        k = int(np.argmin(p))
+        allowed = _resolution_bound(p, k, 10)   # 0.5 deg = 10 sweep steps
+        assert chosen <= allowed * (1 + 1e-9) + 1e-6, (
+            u, w, ax, math.degrees(float(tr.pitch[0])), math.degrees(theta[k]), chosen, p[k])
+        assert chosen >= p[k] * (1 - 1e-9) - 1e-6   # the sweep is the finer search
+        lim = cora.limits
+        n_interior += lim.min_pitch + 0.01 < theta[k] < lim.max_pitch - 0.01
+    assert n_interior >= 5   # the optimum is not only ever at a pitch limit
