@@ -92,30 +92,168 @@ def test_hover_climb_rpm_throttle_and_power(suave):
     assert 1.11 <= shaft / SUAVE_HOVER_CLIMB_SHAFT_W <= 1.16
 
 
-def test_departure_terminal_polar_power_throttle(suave):
-    v, _ = suave
+def _propeller_from_motor(v, pt, ts):
+    """What the evaluation's forward motor did at a timeseries row, inverted by hand: motor
+    voltage V_m = throttle x V_bus; speed omega = (V_m - i R) Kv and torque Q = (i - i0) / Kv
+    (SUAVE's DC motor, uamsim.performance.motor); shaft power P = Q omega; the thrust T that
+    momentum theory with the file's efficiency factor needs for that power,
+    P FM = T (V + v_i), v_i = -V/2 + sqrt(V^2/4 + T / (2 rho A)) (solved for T)."""
+    from scipy.optimize import brentq
+
+    m = pt.forward.motor
+    vm = ts["forward_throttle"] * ts["voltage"]
+    i = ts["forward_motor_current"]
+    omega = (vm - i * m.resistance) * m.kv
+    torque = (i - m.no_load_current) / m.kv
+    p = torque * omega
+    g = v.forward_group
+    rho = float(density(ts["altitude"]))
+    speed = ts["airspeed"]
+
+    def excess(t: float) -> float:
+        vi = -speed / 2 + math.sqrt(speed**2 / 4 + t / (2 * rho * g.disc_area))
+        return t * (speed + vi) - p * g.figure_of_merit
+
+    return dict(vm=vm, i=i, omega=omega, torque=torque, shaft=p, rho=rho,
+                thrust=brentq(excess, 0.0, 2e4, xtol=1e-6))
+
+
+def _suave_departure_motor(soc: float) -> dict[str, float]:
+    """SUAVE's forward motor at the departure terminal from its reported battery power and
+    throttle, the battery at state of charge ``soc`` (see the test below): bus V_oc - I R,
+    V_m i = (P - 0.2 kW avionics) x 0.95, V_m = throttle x bus, its motor's Kv, R, i0 2 A."""
+    from hand_calc import voc
+
+    v_oc = voc(soc, 500.0)
+    v_bus = v_oc - SUAVE_DEPARTURE_BATTERY_W / v_oc * 0.005
+    vm = SUAVE_DEPARTURE_FORWARD_THROTTLE * v_bus
+    i = (SUAVE_DEPARTURE_BATTERY_W - 200.0) * 0.95 / vm
+    omega = (vm - i * SUAVE_FORWARD_MOTOR_R) * SUAVE_FORWARD_MOTOR_KV
+    torque = (i - 2.0) / SUAVE_FORWARD_MOTOR_KV
+    return dict(v_bus=v_bus, i=i, torque=torque, omega=omega, shaft=torque * omega)
+
+
+def _departure(v):
     h = 300 * FT
     speed = 1.2 * v.stall_speed(1000 * FT)
-    res = evaluate(pd.DataFrame([row("departure_terminal", 10.0, h, h, speed, 0.0)]), v)
-    ts = res.timeseries.iloc[0]
-    q = 0.5 * float(density(h)) * speed**2
-    cl = v.mass.takeoff * G0 / (q * v.wing.area)
-    # SUAVE's C_L is 1.5 % lower: its propeller, along the body at alpha ~ 9 deg, carries
-    # T sin(alpha) ~ 190 N of the weight; uamsim neglects the thrust line's angle
+    return evaluate(pd.DataFrame([row("departure_terminal", 10.0, h, h, speed, 0.0)]), v)
+
+
+def test_departure_terminal_lift_drag_and_power_from_the_evaluation(suave):
+    """Level at 1.2 v_stall (v_stall at 1000 ft), 300 ft: the solver's C_L, C_D and battery
+    power against SUAVE's, each within 3 %.
+
+    C_L from the trimmed attitude (wing-borne: pitch = gamma + C_L / a + alpha_0, gamma = 0,
+    alpha_0 = -2 deg, Helmbold's a = 2 pi AR / (2 + sqrt(AR^2 + 4)) = 2 pi 10.76 /
+    (2 + sqrt(119.8)) = 5.223 /rad): C_L = a (pitch - alpha_0). C_D from the power the solver
+    drew: the forward motor's throttle and current give its shaft power, the propeller's
+    momentum model with FM 0.88 the thrust, and level flight T = D: C_D = T / (q S).
+    SUAVE's C_L is 1.5 % lower: its propeller, along the body at alpha ~ 9 deg, carries
+    T sin(alpha) ~ 190 N of the weight; uamsim neglects the thrust line's angle."""
+    v, pt = suave
+    ts = _departure(v).timeseries.iloc[2]   # SUAVE reports its segment's third point
+    a = 2 * math.pi * 10.76 / (2 + math.sqrt(10.76**2 + 4))
+    assert v.wing.lift_slope == pytest.approx(a, rel=1e-9)
+    cl = a * (ts["pitch"] - math.radians(-2.0))
     assert cl == pytest.approx(SUAVE_DEPARTURE_CL, rel=0.03)
-    cd = v.wing.cd0 + v.wing.cd_extra + v.wing.k_induced * cl**2
+    # C_L = W / (q S) by hand: level flight, the wing carries the weight
+    q = 0.5 * float(density(ts["altitude"])) * ts["airspeed"] ** 2
+    assert cl == pytest.approx(v.mass.takeoff * G0 / (q * 10.76), rel=1e-6)
+    prop = _propeller_from_motor(v, pt, ts)
+    cd = prop["thrust"] / (q * 10.76)
     assert cd == pytest.approx(SUAVE_DEPARTURE_CD, rel=0.03)
+    # and the polar by hand at that C_L: 0.0286 + 0.0243 + 0.0576 C_L^2
+    assert cd == pytest.approx(0.0286 + 0.0243 + 0.05761 * cl**2, rel=2e-3)
     assert ts["power"] == pytest.approx(SUAVE_DEPARTURE_BATTERY_W, rel=0.03)
-    # Documented difference (4 %, docs/performance.md): the forward throttle; uamsim's
-    # propeller speed at this off-design point is from a linear blade-element model
-    assert ts["forward_throttle"] == pytest.approx(SUAVE_DEPARTURE_FORWARD_THROTTLE, rel=0.05)
+
+
+def test_departure_terminal_forward_throttle_difference_is_the_propeller_speed(suave):
+    """Documented difference (docs/performance.md): forward throttle 0.78 against SUAVE's 0.75.
+
+    SUAVE's propeller speed there is not among its reported values, but its motor equations
+    give it from what is reported: battery power 71.1 kW (less 0.2 kW avionics) through the
+    ESC (eta 0.95) is V_m i = 70.9 x 0.95 = 67.4 kW into the motor; V_m = 0.75 V_bus; the bus
+    at the segment's state of charge, 0.95-1.0 (only hover and transition climbs to 300 ft
+    come before it: < 5 % of 90 kWh), V_oc = 494.9-500.4 V (Chen & Rincon-Mora curve) less
+    I R = 144 A x 0.005 ohm = 0.7 V. So V_m = 370.6-374.7 V, i = 180-182 A,
+    omega = (V_m - i 0.0560) 0.3338 = 120.3-121.7 rad/s (1149-1162 rpm), torque
+    (i - 2) / 0.3338 = 533-539 N m. uamsim's motor (Kv, R within 0.5 % of SUAVE's) and bus
+    (within 1.1 %) are not the cause; its torque is within 2 % of SUAVE's; its propeller turns
+    4-5 % faster for the same thrust (a fixed-pitch blade whose thrust coefficient falls
+    linearly with advance ratio, zero at J0 = 1.26, against SUAVE's blade-element blade),
+    and the back EMF omega / Kv is 97 % of the motor voltage: that is the throttle's +4 %."""
+    v, pt = suave
+    ts = _departure(v).timeseries.iloc[2]
+    prop = _propeller_from_motor(v, pt, ts)
+    lo, hi = _suave_departure_motor(0.95), _suave_departure_motor(1.0)
+    assert 120.0 < lo["omega"] < hi["omega"] < 122.0          # 1149-1162 rpm, as stated
+    # not the cause: the bus voltage, the motor constants
+    assert lo["v_bus"] * 0.999 <= ts["voltage"] <= hi["v_bus"] * 1.011
+    assert pt.forward.motor.kv == pytest.approx(SUAVE_FORWARD_MOTOR_KV, rel=0.005)
+    assert pt.forward.motor.resistance == pytest.approx(SUAVE_FORWARD_MOTOR_R, rel=0.006)
+    assert prop["torque"] == pytest.approx(0.5 * (lo["torque"] + hi["torque"]), rel=0.02)
+    # the cause: the propeller's speed, and the back EMF is nearly all of the motor voltage
+    assert prop["omega"] / hi["omega"] >= 1.035 and prop["omega"] / lo["omega"] <= 1.055
+    back_emf = prop["omega"] / pt.forward.motor.kv
+    assert back_emf / prop["vm"] > 0.96
+    assert ts["forward_throttle"] / SUAVE_DEPARTURE_FORWARD_THROTTLE == pytest.approx(1.04,
+                                                                                      abs=0.01)
 
 
 def test_climb_forward_throttle(suave):
+    """SUAVE's climb point: 41 m/s with 1.89 kN of propeller thrust, throttle 0.80. Flown here
+    as a steady climb at 150 m whose climb angle makes the thrust 1.89 kN, by hand:
+    T = D + W sin(gamma), L = W cos(gamma), D = q S (0.0529 + 0.0576 C_L^2); the throttle is
+    the evaluation's, on its own loaded bus (full charge: the segment is flown alone)."""
     v, pt = suave
-    e = pt.forward.operate(np.array(1890.0), np.array(float(density(150.0))), np.array(41.0))
-    # bus: SUAVE's 0.005 ohm pack near full charge (500 V open circuit, ~110 kW drawn: 1 V drop)
-    assert float(e["volts"]) / 499.0 == pytest.approx(SUAVE_CLIMB_FORWARD_THROTTLE, rel=0.03)
+    h, speed, thrust = 150.0, 41.0, 1890.0
+    q = 0.5 * float(density(h)) * speed**2
+    w = v.mass.takeoff * G0
+    sin_g = 0.0
+    for _ in range(20):   # fixed point: the drag depends on the lift, which on the angle
+        cl = w * math.sqrt(1 - sin_g**2) / (q * 10.76)
+        sin_g = (thrust - q * 10.76 * (0.0286 + 0.0243 + 0.05761 * cl**2)) / w
+    assert 0.02 < sin_g < 0.1
+    vs = speed * sin_g
+    seg = pd.DataFrame([row("accel_climb", 10.0, h, h + 10 * vs, speed * math.sqrt(1 - sin_g**2),
+                            vs)])
+    ts = evaluate(seg, v).timeseries.iloc[0]
+    # the solver flew that thrust (motor and propeller inverted as above)
+    assert _propeller_from_motor(v, pt, ts)["thrust"] == pytest.approx(thrust, rel=0.005)
+    assert ts["forward_throttle"] == pytest.approx(SUAVE_CLIMB_FORWARD_THROTTLE, rel=0.03)
+
+
+def test_docs_state_the_departure_terminal_figures(suave):
+    """docs/performance.md's cross-check rows state the figures these tests derive (uamsim's
+    from the evaluation, SUAVE's from its reported values): hand-typed numbers kept honest."""
+    import re
+    from pathlib import Path
+
+    v, pt = suave
+    page = (Path(__file__).parents[1] / "docs" / "performance.md").read_text(encoding="utf-8")
+    row_ = page[page.index("| departure terminal forward throttle |"):]
+    row_ = row_[:row_.index("\n")]
+    lo, hi = _suave_departure_motor(0.95), _suave_departure_motor(1.0)
+    ts = _departure(v).timeseries.iloc[2]
+    prop = _propeller_from_motor(v, pt, ts)
+
+    def nums(pattern: str, text: str = row_) -> list[float]:
+        return [float(x) for x in re.search(pattern, text).groups()]
+
+    assert nums(r"V_oc − I R = ([\d.]+)–([\d.]+) V") == pytest.approx(
+        [lo["v_bus"], hi["v_bus"]], abs=0.05)
+    assert nums(r"i = ([\d.]+)–([\d.]+) A") == pytest.approx([hi["i"], lo["i"]], abs=0.05)
+    assert nums(r"= (\d+)–(\d+) rpm and a torque of (\d+)–(\d+) N·m") == pytest.approx(
+        [x * 60 / (2 * math.pi) for x in (lo["omega"], hi["omega"])] + [hi["torque"],
+                                                                         lo["torque"]], abs=0.5)
+    assert nums(r"uamsim: (\d+) rpm, (\d+) N·m, on a ([\d.]+) V bus") == pytest.approx(
+        [prop["omega"] * 60 / (2 * math.pi), prop["torque"], ts["voltage"]], abs=0.5)
+    power_row = page[page.index("| departure terminal battery power |"):]
+    eff = nums(r"D V / P_shaft = ([\d.]+) \(FM 0.88\) against SUAVE's ([\d.]+)", power_row)
+    speed = ts["airspeed"]
+    assert eff == pytest.approx([prop["thrust"] * speed / prop["shaft"],
+                                 prop["thrust"] * speed / (0.5 * (lo["shaft"] + hi["shaft"]))],
+                                abs=0.0005)
 
 
 def test_the_cora_file_states_its_design_torque():
