@@ -38,6 +38,10 @@ SUAVE_FORWARD_MOTOR_KV = 0.3338           # rad/s/V, size_optimal_motor
 SUAVE_FORWARD_MOTOR_R = 0.0560            # ohm
 SUAVE_CLIMB_FORWARD_THROTTLE = 0.80       # at 41 m/s and 1.89 kN of propeller thrust
 
+#: design blade C_l of uamsim's propeller model that reproduce SUAVE's departure-terminal
+#: propeller speed (docs/performance.md states them)
+CLOSING_BLADE_CL = (1.25, 1.35)
+
 
 def row(kind: str, dur: float, h0: float, h1: float, u: float, w: float) -> dict:
     d = u * dur
@@ -200,6 +204,27 @@ def test_departure_terminal_forward_throttle_difference_is_the_propeller_speed(s
                                                                                       abs=0.01)
 
 
+@pytest.mark.parametrize("blade_cl", CLOSING_BLADE_CL)
+def test_a_flatter_blade_thrust_curve_closes_the_throttle_difference(blade_cl):
+    """What remains, stated as a sensitivity (the file keeps SUAVE's design_Cl 0.7: one SUAVE
+    point is no better source for a blade than its design value): uamsim's linear blade
+    model gives SUAVE's derived propeller speed (1149-1162 rpm) and throttle 0.75 (within
+    1 %) when its thrust coefficient falls with inflow at 0.7 / 1.25-1.35 = 52-56 % of the
+    rate a design C_l of 0.7 at lift slope 2 pi gives, i.e. with design_blade_cl 1.25-1.35."""
+    from suave_reference import suave_cora_dict
+
+    from uamsim.vehicles import vehicle_from_dict
+
+    data = suave_cora_dict()
+    data["rotors"][1].update(design_blade_cl=blade_cl, blade_cl_max=2.0)
+    v = vehicle_from_dict(data, "suave_cora_flatter_blade")
+    pt = powertrain(v)
+    ts = _departure(v).timeseries.iloc[2]
+    omega = _propeller_from_motor(v, pt, ts)["omega"]
+    assert _suave_departure_motor(0.95)["omega"] <= omega <= _suave_departure_motor(1.0)["omega"]
+    assert ts["forward_throttle"] == pytest.approx(SUAVE_DEPARTURE_FORWARD_THROTTLE, rel=0.01)
+
+
 def test_climb_forward_throttle(suave):
     """SUAVE's climb point: 41 m/s with 1.89 kN of propeller thrust, throttle 0.80. Flown here
     as a steady climb at 150 m whose climb angle makes the thrust 1.89 kN, by hand:
@@ -248,6 +273,7 @@ def test_docs_state_the_departure_terminal_figures(suave):
                                                                          lo["torque"]], abs=0.5)
     assert nums(r"uamsim: (\d+) rpm, (\d+) N·m, on a ([\d.]+) V bus") == pytest.approx(
         [prop["omega"] * 60 / (2 * math.pi), prop["torque"], ts["voltage"]], abs=0.5)
+    assert tuple(nums(r"`design_blade_cl` ([\d.]+)–([\d.]+) instead")) == CLOSING_BLADE_CL
     power_row = page[page.index("| departure terminal battery power |"):]
     eff = nums(r"D V / P_shaft = ([\d.]+) \(FM 0.88\) against SUAVE's ([\d.]+)", power_row)
     speed = ts["airspeed"]
