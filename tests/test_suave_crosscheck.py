@@ -181,7 +181,7 @@ def test_departure_terminal_forward_throttle_difference_is_the_propeller_speed(s
     come before it: < 5 % of 90 kWh), V_oc = 494.9-500.4 V (Chen & Rincon-Mora curve) less
     I R = 144 A x 0.005 ohm = 0.7 V. So V_m = 370.6-374.7 V, i = 180-182 A,
     omega = (V_m - i 0.0560) 0.3338 = 120.3-121.7 rad/s (1149-1162 rpm), torque
-    (i - 2) / 0.3338 = 533-539 N m. uamsim's motor (Kv, R within 0.5 % of SUAVE's) and bus
+    (i - 2) / 0.3338 = 532-538 N m. uamsim's motor (Kv, R within 0.5 % of SUAVE's) and bus
     (within 1.1 %) are not the cause; its torque is within 2 % of SUAVE's; its propeller turns
     4-5 % faster for the same thrust (a fixed-pitch blade whose thrust coefficient falls
     linearly with advance ratio, zero at J0 = 1.26, against SUAVE's blade-element blade),
@@ -225,13 +225,9 @@ def test_a_flatter_blade_thrust_curve_closes_the_throttle_difference(blade_cl):
     assert ts["forward_throttle"] == pytest.approx(SUAVE_DEPARTURE_FORWARD_THROTTLE, rel=0.01)
 
 
-def test_climb_forward_throttle(suave):
-    """SUAVE's climb point: 41 m/s with 1.89 kN of propeller thrust, throttle 0.80. Flown here
-    as a steady climb at 150 m whose climb angle makes the thrust 1.89 kN, by hand:
-    T = D + W sin(gamma), L = W cos(gamma), D = q S (0.0529 + 0.0576 C_L^2); the throttle is
-    the evaluation's, on its own loaded bus (full charge: the segment is flown alone)."""
-    v, pt = suave
-    h, speed, thrust = 150.0, 41.0, 1890.0
+def _climb(v, h: float = 150.0, speed: float = 41.0, thrust: float = 1890.0):
+    """A steady climb at ``speed`` whose climb angle makes the propeller thrust ``thrust``, by
+    hand: T = D + W sin(gamma), L = W cos(gamma), D = q S (0.0529 + 0.0576 C_L^2)."""
     q = 0.5 * float(density(h)) * speed**2
     w = v.mass.takeoff * G0
     sin_g = 0.0
@@ -242,9 +238,17 @@ def test_climb_forward_throttle(suave):
     vs = speed * sin_g
     seg = pd.DataFrame([row("accel_climb", 10.0, h, h + 10 * vs, speed * math.sqrt(1 - sin_g**2),
                             vs)])
-    ts = evaluate(seg, v).timeseries.iloc[0]
+    return evaluate(seg, v).timeseries.iloc[0]
+
+
+def test_climb_forward_throttle(suave):
+    """SUAVE's climb point: 41 m/s with 1.89 kN of propeller thrust, throttle 0.80. Flown here
+    as a steady climb at 150 m with that thrust (_climb); the throttle is the evaluation's, on
+    its own loaded bus (full charge: the segment is flown alone)."""
+    v, pt = suave
+    ts = _climb(v)
     # the solver flew that thrust (motor and propeller inverted as above)
-    assert _propeller_from_motor(v, pt, ts)["thrust"] == pytest.approx(thrust, rel=0.005)
+    assert _propeller_from_motor(v, pt, ts)["thrust"] == pytest.approx(1890.0, rel=0.005)
     assert ts["forward_throttle"] == pytest.approx(SUAVE_CLIMB_FORWARD_THROTTLE, rel=0.03)
 
 
@@ -274,6 +278,17 @@ def test_docs_state_the_departure_terminal_figures(suave):
     assert nums(r"uamsim: (\d+) rpm, (\d+) N·m, on a ([\d.]+) V bus") == pytest.approx(
         [prop["omega"] * 60 / (2 * math.pi), prop["torque"], ts["voltage"]], abs=0.5)
     assert tuple(nums(r"`design_blade_cl` ([\d.]+)–([\d.]+) instead")) == CLOSING_BLADE_CL
+    # the uamsim column of the rows above it
+    a = v.wing.lift_slope
+    q = 0.5 * prop["rho"] * ts["airspeed"] ** 2
+    for label, value, digits in (
+            ("departure terminal C_L", a * (ts["pitch"] - v.wing.zero_lift_angle), 4),
+            ("departure terminal C_D", prop["thrust"] / (q * v.wing.area), 4),
+            ("departure terminal battery power", ts["power"] / 1e3, 1),
+            ("forward throttle at 41 m/s", _climb(v)["forward_throttle"], 3)):
+        line = page[page.index(f"| {label}"):]
+        cells = line[:line.index("\n")].split(" | ")
+        assert float(cells[2].split()[0]) == pytest.approx(value, abs=0.6 * 10**-digits), label
     power_row = page[page.index("| departure terminal battery power |"):]
     eff = nums(r"D V / P_shaft = ([\d.]+) \(FM 0.88\) against SUAVE's ([\d.]+)", power_row)
     speed = ts["airspeed"]
