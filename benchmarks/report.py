@@ -1,16 +1,19 @@
 """Benchmark: the report stage on the packaged paper scenario, and the replay with 1,000 aircraft.
 
 Part 1 runs traffic, dilation and evaluation of the paper scenario into a temporary run
-directory (not timed), then times ``build_report`` (read the tables, 9 figures as PNG + SVG,
-index.html, replay.html) with wall and CPU time, best and median of N. Part 2 (when Playwright
+directory (not timed; with ``--sensitivity`` also ``uamsim sensitivity``, so the report has its
+tornado), then times ``build_report`` (read the tables, draw the figures as PNG + SVG, write
+index.html and replay.html) with wall and CPU time, best and median of N. Part 2 (when Playwright
 and /usr/bin/chromium are present) opens a replay of 1,000 aircraft airborne at once, all
 turning every sample, plays it for 3 s in headless Chromium and reports the frames drawn and
-the mean JS draw time per frame. Run: ``python benchmarks/report.py [--repeat N]``.
+the mean JS draw time per frame.
+Run: ``python benchmarks/report.py [--repeat N] [--sensitivity] [--no-replay]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import tempfile
 import time
@@ -27,16 +30,20 @@ from uamsim.report.display import DisplayUnits
 from uamsim.report.replay import render_replay
 from uamsim.report.tables import RunTables
 from uamsim.scenario import load_scenario
+from uamsim.sensitivity import sensitivity
+from uamsim.sensitivity import write as write_sensitivity
 
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 
 
-def paper_report(repeat: int) -> None:
+def paper_report(repeat: int, with_sensitivity: bool = False) -> None:
     sc = load_scenario("paper")
     with tempfile.TemporaryDirectory() as tmp:
         run_dir = Path(tmp) / "paper"
         run_pipeline(sc, run_dir, ["traffic", "dilation", "evaluation"], Console(quiet=True))
+        if with_sensitivity:  # the default inputs and step, as `uamsim sensitivity RUN_DIR`
+            write_sensitivity(sensitivity(sc, run_dir), run_dir)
         walls, cpus = [], []
         for _ in range(repeat):
             w, c = time.perf_counter(), time.process_time()
@@ -52,7 +59,8 @@ def paper_report(repeat: int) -> None:
         for name in ("index.html", "replay.html"):
             print(f"{name}: {(rep / name).stat().st_size / 1e6:.2f} MB")
         figs = sorted(rep.glob("*.png"))
-        print(f"{len(figs)} figures, PNG {sum(p.stat().st_size for p in figs) / 1e6:.2f} MB")
+        print(f"{len(figs)} figures, PNG {sum(p.stat().st_size for p in figs) / 1e6:.2f} MB: "
+              + ", ".join(p.stem for p in figs))
 
 
 def replay_1000(seconds: float = 3.0) -> None:
@@ -105,10 +113,15 @@ def replay_1000(seconds: float = 3.0) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--sensitivity", action="store_true",
+                    help="run uamsim sensitivity first (not timed): the report draws its tornado")
+    ap.add_argument("--no-replay", action="store_true", help="skip part 2")
     args = ap.parse_args()
     print(describe())
-    paper_report(args.repeat)
-    replay_1000()
+    paper_report(args.repeat, args.sensitivity)
+    if not args.no_replay:
+        replay_1000()
+    print(f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
 if __name__ == "__main__":
