@@ -28,6 +28,54 @@ def test_documented_counts_are_the_paper_run(paper_counts):
             f"{path.name}: the paper-run counts changed; run python docs/paper_counts.py --write")
     # both readings of the paper's mission are flown, on the same traffic
     assert counts["uber_elevate"]["missions"] == counts["sarkar2021_code"]["missions"] > 200
+    figures = paper_counts.block(paper_counts.figures_markdown(counts),
+                                 paper_counts.FIGURES_BEGIN, paper_counts.FIGURES_END)
+    assert paper_counts.current_block(paper_counts.FIGURES_FILE, paper_counts.FIGURES_BEGIN,
+                                      paper_counts.FIGURES_END) == figures, (
+        "docs/performance.md: the paper-run figures changed; run python docs/paper_counts.py "
+        "--write")
+    check_figures(counts)
+
+
+def check_figures(counts: dict) -> None:
+    """The figures the prose quotes obey the rules that produce them (not numbers copied from
+    a run: relations that hold whatever the counts are)."""
+    for name in ("uber_elevate", "sarkar2021_code"):
+        f = counts[name]["missions_figures"]
+        # reserve rule (performance/reserve.py): a mission passes iff the energy above the floor
+        # at its end flies the reserve, E_start - E_used - E_floor >= drain x time, i.e. iff
+        # E_used <= budget = E_start - E_floor - reserve energy
+        assert f["budget"] == pytest.approx(f["start"] - f["floor"] - f["reserve"])
+        assert f["energy_passed_max"] <= f["budget"] + 1e-6
+        if f["energy_short_min"] is not None:
+            assert f["energy_short_min"] > f["budget"] - 1e-6
+        # the reserve's energy is its power for its time plus the pack's loss I^2 R >= 0, a few
+        # per cent of P (I^2 R / P = P R / V^2): 73 kW x 20 min = 24.4 kWh and a little more
+        p_t = f["reserve_power_kw"] * f["reserve_time_min"] / 60
+        assert p_t <= f["reserve"] <= 1.1 * p_t
+        lo, mean, hi = f["range"]
+        assert lo <= mean <= hi
+        # a mission failing `reserve` flew every segment: its range is within the missions'
+        if f["shortest_short"] is not None:
+            assert lo <= f["shortest_short"] <= hi
+        rows = {r[0]: r for r in counts[name]["segments_figures"]}
+        # each mission's first failure is one infeasible segment of that kind (a `reserve`
+        # failure is the mission's, after a feasible last segment)
+        for kind, reason, n in counts[name]["fails"]:
+            flown, feasible = int(rows[kind][1]), int(rows[kind][2])
+            assert n <= flown - feasible if reason != "reserve" else kind == "hover_descent"
+        for r in rows.values():
+            if r[4] != "–":  # a feasible segment's binding margin is >= 0, min <= median <= max
+                lo_m, med, hi_m = (float(x) for x in r[4].split(" / "))
+                assert 0 <= lo_m <= med <= hi_m, r
+    # v_stall ∝ 1/sqrt(rho): Table 4 takes it at 300 ft, the authors' profile and the cruise
+    # at 1500 ft. ISA: T = 288.15 - 0.0065 h, rho = 1.225 (T/288.15)^4.2559;
+    # 300 ft = 91.44 m: T 287.556 K, rho 1.21428; 1500 ft = 457.2 m: T 285.178 K, rho 1.17209;
+    # ratio sqrt(1.21428 / 1.17209) = 1.01784
+    t4 = counts["uber_elevate"]["missions_figures"]
+    auth = counts["sarkar2021_code"]["missions_figures"]
+    assert auth["stall_speed"] / t4["stall_speed"] == pytest.approx(1.01784, rel=1e-3)
+    assert auth["stall_speed"] == pytest.approx(t4["stall_1500ft"], rel=1e-9)
 
 
 SENSITIVITY_SCRIPT = SCRIPT.parent / "paper_sensitivity.py"
