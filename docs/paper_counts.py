@@ -22,7 +22,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from uamsim import units
 from uamsim.io import read_json, read_table
+from uamsim.performance import evaluate
 from uamsim.performance.stage import vehicle_of
 from uamsim.pipeline import run_pipeline
 from uamsim.scenario import load_scenario
@@ -38,7 +40,10 @@ FIGURES_BEGIN = "<!-- paper-figures:begin (python docs/paper_counts.py --write) 
 FIGURES_END = "<!-- paper-figures:end -->"
 FIGURES_FILE = ROOT / "docs" / "performance.md"
 KM, KWH = 1e-3, 1 / 3.6e6
-CRUISE_ALTITUDE = 1500 * 0.3048   # m: the paper's cruise altitude (both profiles)
+CRUISE_ALTITUDE = 1500 * units.FT   # m: the paper's cruise altitude (both profiles)
+TERMINAL_ALTITUDE = 300 * units.FT  # m: Table 4's terminal procedures
+CONDITIONS_BEGIN = "<!-- vehicle-conditions:begin (python docs/paper_counts.py --write) -->"
+CONDITIONS_END = "<!-- vehicle-conditions:end -->"
 
 
 def paper_counts() -> dict[str, dict[str, Any]]:
@@ -182,6 +187,67 @@ def counts_markdown(counts: dict[str, dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
+def _one_segment(kind: str, h0: float, h1: float, u0: float, u1: float, vs: float,
+                 dur: float) -> dict[str, Any]:
+    dist = 0.5 * (u0 + u1) * dur
+    return {"segment": kind, "t_start": 0.0, "t_end": dur, "alt_start": h0, "alt_end": h1,
+            "speed_start": u0, "speed_end": u1, "vs_start": vs, "vs_end": vs, "heading": 0.0,
+            "distance": dist, "x_start": 0.0, "y_start": 0.0, "x_end": dist, "y_end": 0.0,
+            "flag": "", "note": ""}
+
+
+def vehicle_conditions() -> list[dict[str, Any]]:
+    """The packaged paper scenario's vehicle (the Cora) at take-off mass, ISA, full battery,
+    in six conditions, each a one-segment mission: the first grid point's power, throttles,
+    C-rate and pitch, and the segment's binding limit and margin."""
+    sc = load_scenario("paper")
+    vehicle = vehicle_of(sc)
+    fpm, mph = units.to_si("1 ft/min", "speed"), units.to_si("1 mph", "speed")
+    v_t = 1.2 * vehicle.stall_speed(TERMINAL_ALTITUDE)
+    v_max = sc.traffic.v_max
+    climb = (CRUISE_ALTITUDE - TERMINAL_ALTITUDE) / (500 * fpm)   # 1200 ft at 500 ft/min
+    cases = [
+        ("hover, sea level", _one_segment("hover_climb", 0.0, 0.0, 0.0, 0.0, 0.0, 10.0)),
+        ("hover climb 500 ft/min", _one_segment("hover_climb", 0.0, 500 * fpm * 10.0,
+                                                0.0, 0.0, 500 * fpm, 10.0)),
+        ("1.2 v_stall level at 300 ft (terminal)", _one_segment(
+            "departure_terminal", TERMINAL_ALTITUDE, TERMINAL_ALTITUDE, v_t, v_t, 0.0, 10.0)),
+        (f"{v_max / mph:.1f} mph (UTM v_max) level at 1500 ft", _one_segment(
+            "cruise", CRUISE_ALTITUDE, CRUISE_ALTITUDE, v_max, v_max, 0.0, 10.0)),
+        ("110 mph level at 1500 ft", _one_segment(
+            "cruise", CRUISE_ALTITUDE, CRUISE_ALTITUDE, 110 * mph, 110 * mph, 0.0, 10.0)),
+        (f"accel climb 500 ft/min (1.2 v_stall to {v_max:.0f} m/s; first point)", _one_segment(
+            "accel_climb", TERMINAL_ALTITUDE, CRUISE_ALTITUDE, v_t, v_max, 500 * fpm, climb)),
+    ]
+    seg = pd.DataFrame([{"mission_id": i, "seq": 0, **row} for i, (_, row) in enumerate(cases)])
+    res = evaluate(seg, vehicle, sc.evaluation)
+    ts = res.timeseries.groupby("mission_id").first()
+    sr = res.segment_results.set_index("mission_id")
+    out = []
+    for i, (label, _) in enumerate(cases):
+        out.append({"label": label, "power": float(ts.at[i, "power"]),
+                    "lift_throttle": float(ts.at[i, "lift_throttle"]),
+                    "forward_throttle": float(ts.at[i, "forward_throttle"]),
+                    "c_rate": float(ts.at[i, "c_rate"]), "pitch": float(ts.at[i, "pitch"]),
+                    "binding_limit": str(sr.at[i, "binding_limit"]),
+                    "binding_margin": float(sr.at[i, "binding_margin"]),
+                    "margin_stall": float(sr.at[i, "margin_stall"]),
+                    "speed": float(seg.at[i, "speed_start"]),
+                    "altitude": float(seg.at[i, "alt_start"])})
+    return out
+
+
+def conditions_markdown(rows: list[dict[str, Any]]) -> str:
+    lines = ["| condition | battery power | lift throttle | forward throttle | C-rate | pitch "
+             "| binding (margin) |", "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in rows:
+        lines.append(f"| {r['label']} | {r['power'] / 1e3:.0f} kW | {r['lift_throttle']:.2f} | "
+                     f"{r['forward_throttle']:.2f} | {r['c_rate']:.2f} | "
+                     f"{np.degrees(r['pitch']):.1f}° | {r['binding_limit']} "
+                     f"({r['binding_margin']:.2f}) |")
+    return "\n".join(lines)
+
+
 def block(text: str, begin: str = BEGIN, end: str = END) -> str:
     return f"{begin}\n{text}\n{end}"
 
@@ -194,9 +260,10 @@ def current_block(path: Path, begin: str = BEGIN, end: str = END) -> str | None:
     return doc[doc.index(begin): doc.index(end) + len(end)]
 
 
-def write(text: str, figures: str) -> None:
+def write(text: str, figures: str, conditions: str) -> None:
     for path, begin, end, new in [(p, BEGIN, END, text) for p in FILES] + [
-            (FIGURES_FILE, FIGURES_BEGIN, FIGURES_END, figures)]:
+            (FIGURES_FILE, FIGURES_BEGIN, FIGURES_END, figures),
+            (FIGURES_FILE, CONDITIONS_BEGIN, CONDITIONS_END, conditions)]:
         doc = path.read_text(encoding="utf-8")
         old = current_block(path, begin, end)
         if old is None:
@@ -212,9 +279,10 @@ def main() -> None:
     args = ap.parse_args()
     counts = paper_counts()
     text, figures = counts_markdown(counts), figures_markdown(counts)
-    print(text, figures, sep="\n\n")
+    conditions = conditions_markdown(vehicle_conditions())
+    print(text, figures, conditions, sep="\n\n")
     if args.write:
-        write(text, figures)
+        write(text, figures, conditions)
 
 
 if __name__ == "__main__":

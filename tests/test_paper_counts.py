@@ -5,6 +5,7 @@ scenario today: a change to traffic, dilation or vehicle that moves a count fail
 from __future__ import annotations
 
 import importlib.util
+import math
 from pathlib import Path
 
 import pytest
@@ -35,6 +36,35 @@ def test_documented_counts_are_the_paper_run(paper_counts):
         "docs/performance.md: the paper-run figures changed; run python docs/paper_counts.py "
         "--write")
     check_figures(counts)
+    conditions = paper_counts.vehicle_conditions()
+    assert paper_counts.current_block(
+        paper_counts.FIGURES_FILE, paper_counts.CONDITIONS_BEGIN, paper_counts.CONDITIONS_END
+    ) == paper_counts.block(paper_counts.conditions_markdown(conditions),
+                            paper_counts.CONDITIONS_BEGIN, paper_counts.CONDITIONS_END), (
+        "docs/performance.md: the vehicle's conditions changed; run python "
+        "docs/paper_counts.py --write")
+    check_conditions(conditions, counts["sarkar2021_code"]["missions_figures"]["stall_speed"])
+
+
+def check_conditions(rows: list[dict], v_stall_1500ft: float) -> None:
+    """Level, unaccelerated wing-borne flight: L = W, so C_L / C_L,max = (v_stall / v)^2 at the
+    same density and the stall margin is 1 - (v_stall / v)^2 (thrust line's angle neglected,
+    as the model does): 1.2 v_stall gives 1 - 1/1.44 = 0.30556. Hovering, the wing is off."""
+    def by(prefix: str) -> dict:
+        (row,) = (r for r in rows if r["label"].startswith(prefix))
+        return row
+
+    assert by("1.2 v_stall")["margin_stall"] == pytest.approx(1 - 1 / 1.44, abs=1e-4)
+    cruise = by("110 mph")
+    assert cruise["margin_stall"] == pytest.approx(1 - (v_stall_1500ft / cruise["speed"]) ** 2,
+                                                   abs=1e-4)
+    hover, climb = by("hover, sea level"), by("hover climb 500 ft/min")
+    assert hover["forward_throttle"] == 0 and math.isnan(hover["margin_stall"])
+    # climbing at 500 ft/min = 2.54 m/s adds T V_c (and more current) to the hover's power
+    assert climb["power"] > hover["power"] and climb["lift_throttle"] > hover["lift_throttle"]
+    for r in rows:
+        if "hover" not in r["label"]:
+            assert r["lift_throttle"] == 0 and r["forward_throttle"] > 0   # lift rotors stopped
 
 
 def check_figures(counts: dict) -> None:
