@@ -421,3 +421,34 @@ def test_a_table_written_before_the_vehicle_columns_still_reports(run_dir, tmp_p
     old.to_parquet(d / "sensitivity.parquet")
     section = sensitivity_report.sensitivity_section(load_run(d))
     assert "Baseline:" in section and "Vehicle:" not in section
+
+
+def test_a_hot_windy_run_is_flown_on_its_own_day(tmp_path):
+    # ISA + 30 K, a 10 m/s westerly and the traffic within the envelope: the baseline row must
+    # be the run's own verdicts (the evaluation on the run's day), and a mass variant - which
+    # moves v_stall, so its missions are dilated again - the same as re-running dilation and
+    # evaluation with the override on that day, in that wind, with the envelope's maneuvers
+    hot = {**SMALL, "name": "hot", "weather": {"temperature_offset": "30 K",
+                                              "wind": {"speed": "10 m/s", "direction": "270 deg"}},
+           "traffic": {**SMALL["traffic"], "envelope": "vehicle"}}
+    d = tmp_path / "run"
+    run_pipeline(scenario_from_dict(hot), d, ["traffic", "dilation", "evaluation"])
+    sc = load_scenario(d / "scenario.toml")
+    res = S.sensitivity(sc, d, step=0.1, inputs=S.select_inputs(["takeoff_mass"]))
+    base_mr = read_table(d / "mission_results.parquet")
+    base = res.table[res.table["direction"] == 0].iloc[0]
+    assert base["feasible"] == base_mr["feasible"].sum()
+    # the day matters here: the same segments on the standard day give other energies
+    seg = read_table(d / "segments.parquet")
+    std = evaluate(seg, vehicle_of(sc), sc.evaluation).mission_results
+    assert not std["energy_used"].round(6).equals(base_mr["energy_used"].round(6))
+    m, empty, payload = 2450 * LB, 2250 * LB, 200 * LB
+    v = _copy(d, tmp_path / "heavy")
+    sc_v = load_scenario(v / "scenario.toml")
+    sc_v.vehicle.overrides = {"mass.takeoff": m * 1.1, "mass.empty": empty * 1.1,
+                              "mass.payload": payload * 1.1}
+    run_pipeline(sc_v, v, ["dilation", "evaluation"])
+    row = res.table[res.table["direction"] == 1].iloc[0]
+    assert row["missions"] == "re-dilated"
+    assert (row["feasible"], row["to_feasible"], row["to_infeasible"]) == \
+        _flips(base_mr, read_table(v / "mission_results.parquet"))

@@ -40,9 +40,10 @@ import pandas as pd
 from rich.console import Console
 from rich.table import Table
 
+from uamsim.dilation.air import HotDay
 from uamsim.dilation.dilate import dilate
 from uamsim.dilation.profile import Profile, stall_speed_of
-from uamsim.dilation.stage import profile_of
+from uamsim.dilation.stage import conditions_of, profile_of
 from uamsim.dilation.stage import vehicle_of as dilation_vehicle
 from uamsim.errors import InputError
 from uamsim.io import read_json, read_table, write_table
@@ -275,7 +276,8 @@ class Missions:
         """(segments for this vehicle, "run" or "re-dilated")."""
         if self.profile is None or self.stall is None:
             return self.segments, "run"
-        vs = stall_speed_of(vehicle, self.profile)
+        dt = self.sc.weather.temperature_offset  # the stall speed in the day's air, as dilated
+        vs = stall_speed_of(HotDay(vehicle, dt) if dt != 0.0 else vehicle, self.profile)
         if vs is None or math.isclose(vs, self.stall, rel_tol=1e-12):
             return self.segments, "run"
         if vs not in self._cache:
@@ -285,8 +287,10 @@ class Missions:
             flights, trajectories = self._tables
             d = self.sc.dilation
             seed = self.sc.seed if d.seed is None else d.seed  # as the dilation stage does
+            wind, envelope = conditions_of(self.sc)  # the run's wind and envelope, as dilated
             self._cache[vs] = dilate(trajectories, flights, self.profile, vs, seed,
-                                     tolerance=d.merge_tolerance, randomize=d.randomize).segments
+                                     tolerance=d.merge_tolerance, randomize=d.randomize,
+                                     mode=d.mode, wind=wind, envelope=envelope).segments
         return self._cache[vs], "re-dilated"
 
 
@@ -301,7 +305,8 @@ def _counts(values: pd.Series) -> str:
 def verdicts(vehicle: Vehicle, segments: pd.DataFrame, sc: Scenario,
              source: object) -> pd.DataFrame:
     """Mission results of ``segments`` flown on ``vehicle``, indexed by mission id."""
-    res = evaluate(segments, vehicle, sc.evaluation, source=source)
+    res = evaluate(segments, vehicle, sc.evaluation, source=source,
+                   temperature_offset=sc.weather.temperature_offset)  # the day the run flew
     return res.mission_results.set_index("mission_id").sort_index()
 
 
