@@ -2,12 +2,13 @@
 metrics (``vertiports.parquet``) and the run summary's vertiport metrics.
 
 Window: the steady-state window of the traffic metrics, [t0, t_end] (t0 = 0 when it was never
-reached). Rates count the operations in the window (2D arrivals, 2D departures) per hour;
-pad utilisation is the occupied pad time in the window (landing + turnaround, take-off:
-pad_operations) over pads x window; the hold statistics are over the arrivals sequenced in the
-window (hold 0 for those cleared at once; a flight still holding at the end counts its hold so
-far); ground delays over the departures in it; queue lengths are time averages and maxima of
-the per-step counts (vertiport_queues).
+reached), closed at the last 2D arrival of a finished flight when that is later than t_end
+(arrivals are extrapolated past the step that removed the flight). Rates count the operations
+in the window (2D arrivals, 2D departures) per hour; pad utilisation is the occupied pad time
+in the window (landing + turnaround, take-off: pad_operations) over pads x window; the hold
+statistics are over the arrivals sequenced in the window (hold 0 for those cleared at once; a
+flight still holding at the end counts its hold so far); ground delays over the departures in
+it; queue lengths are time averages and maxima of the per-step counts (vertiport_queues).
 """
 
 from __future__ import annotations
@@ -88,6 +89,13 @@ def vertiport_metrics(sc: Scenario, flights: pd.DataFrame, ops: pd.DataFrame,
     names = [p.name for p in ports]
     w0 = float(t0) if np.isfinite(t0) else 0.0
     w1 = float(t_end)
+    # a finished flight's 2D arrival is extrapolated past the step that removed it (by up to
+    # goal_tolerance / v_max): the window closes at the last of them, so no flight the run
+    # finished is left out of its vertiport's arrivals and pad time (the last one of a
+    # schedule run always was)
+    done = flights.loc[flights["status"] == "finished", "arrival"]
+    if len(done):
+        w1 = max(w1, float(done.max()))
     span = max(w1 - w0, 0.0)
     hours = span / 3600.0
     arr = flights[flights["arrival"].between(w0, w1)]
