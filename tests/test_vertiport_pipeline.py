@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
-from vertiport_helpers import hand_scenario
+from vertiport_helpers import departures, hand_scenario
 
 from uamsim.compare import compare, parse_vary
 from uamsim.dilation.dilate import dilate
@@ -195,3 +195,28 @@ def test_an_elevation_alone_keeps_the_traffic_and_the_draws():
     to_high = fl.loc[fl["destination_vertiport"] == "High", "flight_id"]
     assert (seg.loc[seg["mission_id"].isin(to_high) & (seg["segment"] == "hover_descent"),
                     "elevation"] == 600.0).all()
+
+
+@pytest.mark.parametrize(("procedure", "expect"), [("37 s", 37.0), (None, 51.0)])
+def test_departure_terminal_at_an_origin_with_pads_is_its_procedure(procedure, expect):
+    # three departures from P (one pad: they leave at 0, 42, 84 s) to O (no pads). P's
+    # departure terminal is its departure_procedure (given, or the 51 s default), with no
+    # draw: the same for every mission and every seed; O's arrival terminal keeps the draw
+    port = {"pads": 1} | ({} if procedure is None else {"departure_procedure": procedure})
+    r = simulate(scenario_from_dict(departures(port)))
+    assert r.flights["actual_departure"].tolist() == [0.0, 42.0, 84.0]
+    arrivals = []
+    for seed in (5, 6):
+        res = dilate(r.trajectories, r.flights, "uber_elevate", V_STALL, seed=seed)
+        seg = res.segments.set_index(["mission_id", "segment"])
+        for m, f in r.flights.set_index("flight_id").iterrows():
+            dep = seg.loc[(m, "departure_terminal")]
+            assert dep["t_end"] - dep["t_start"] == pytest.approx(expect, abs=1e-9)
+            # the cruise (and the 2D flight) starts when the traffic let it leave the pad
+            assert seg.loc[(m, "accel_climb"), "t_end"] == pytest.approx(f["actual_departure"])
+            arr = seg.loc[(m, "arrival_terminal")]
+            arrivals.append(arr["t_end"] - arr["t_start"])
+        assert res.summary["terminal_departures"] == 3
+        assert res.summary["terminal_arrivals"] == 0
+    assert all(42.0 <= a <= 60.0 for a in arrivals)  # the draw: 51 +- 9 s
+    assert arrivals[:3] != arrivals[3:]  # and it is one: the seeds differ

@@ -25,3 +25,17 @@ def hand_scenario(departures: list[float], pad: dict | None = None, **terminal) 
         "traffic": {"dt": 1, "v_max": 50, "access": "none", "avoidance": "straight",
                     "goal_tolerance": 125,
                     "terminal": {"radius": "1000 m", "hold_turn_radius": "0.5 m", **terminal}}}
+
+
+def departures(port: dict, n: int = 3, destination: tuple[float, float] = O,
+               radius: str = "1000 m") -> dict:
+    """``n`` flights leaving vertiport P (``port``'s fields) at t = 0 for ``destination``."""
+    return {
+        "airspace": {"width": "100 km"},
+        "demand": {"model": "schedule", "min_distance": 0, "vertiports": [
+            {"name": "P", "x": P[0], "y": P[1], **port},
+            {"name": "O", "x": O[0], "y": O[1]}],
+            "flights": [{"origin": "P", "destination_x": destination[0],
+                         "destination_y": destination[1]}] * n},
+        "traffic": {"dt": 1, "v_max": 50, "access": "none", "avoidance": "straight",
+                    "goal_tolerance": 125, "terminal": {"radius": radius}}}
