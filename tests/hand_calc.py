@@ -99,3 +99,37 @@ def sizing_voltage_by_hand(vehicle, p_shaft_design: float, group) -> float:
     v_oc = voc(bat.min_soc, bat.max_voltage)
     r = bat.resistance * chen_factor(bat.min_soc)
     return v_oc - battery_current(p_bus, v_oc, r) * r
+
+
+def cora_level_cruise(vehicle, h: float, v: float) -> dict[str, float]:
+    """The Cora in steady level flight at airspeed ``v`` and altitude ``h``, by hand from its
+    file's numbers: C_L = W / (q S), C_D = 0.0286 + 0.0243 + k C_L^2 with
+    k = 1 / (pi 10.76 0.636) + 0.388 x 0.0286 = 0.0576 (SUAVE's polar); thrust = drag; the
+    propeller's shaft power D (V + v_i) / FM (FM 0.88); its fixed-pitch speed from
+    blade-element theory (design blade C_L 0.7, a = 2 pi); the motor (efficiency 0.95, no-load
+    current 2 A) sized at the loaded bus at minimum SOC; bus power V i / eta_ESC (0.95) plus
+    the 200 W avionics."""
+    rho, _ = isa(h)
+    q = 0.5 * rho * v**2
+    cl = vehicle.mass.takeoff * G / (q * 10.76)
+    k = 1 / (math.pi * 10.76 * 0.636) + 0.388 * 0.0286
+    drag = q * 10.76 * (0.0286 + 0.0243 + k * cl**2)
+    prop = vehicle.forward_group
+    area = math.pi * prop.radius**2
+    vi = -v / 2 + math.sqrt(v**2 / 4 + drag / (2 * rho * area))
+    p_prop = drag * (v + vi) / 0.88
+    rho_d, a_d = isa(prop.design_altitude)
+    tip_d = prop.design_tip_mach * a_d
+    vd, td = prop.design_speed, prop.design_thrust
+    vi_d = -vd / 2 + math.sqrt(vd**2 / 4 + td / (2 * rho_d * area))
+    ct_d = td / (rho_d * area * tip_d**2)
+    lam0 = (vd + vi_d) / tip_d + 2 * 0.7 / (3 * 2 * math.pi)
+    slope = 3 * 2 * math.pi * ct_d / (2 * 0.7)
+    u, load = v + vi, drag / (rho * area)
+    omega = (u + math.sqrt(u**2 + 4 * lam0 * load / slope)) / (2 * lam0) / prop.radius
+    p_d = td * (vd + vi_d) / 0.88
+    volts = sizing_voltage_by_hand(vehicle, p_d, prop)
+    kv, r = motor_constants(0.95, volts, 2.0, tip_d / prop.radius, p_d)
+    i, vm = motor_point(kv, r, 2.0, omega, p_prop)
+    return dict(rho=rho, q=q, cl=cl, k=k, drag=drag, area=area, p_prop=p_prop, omega=omega,
+                p_elec=vm * i / 0.95 + 200.0)

@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 from hand_calc import (
     G,
+    cora_level_cruise,
     isa,
     lift_design,
     motor_constants,
@@ -112,35 +113,14 @@ def test_cruise_110mph_1500ft(cora):
     h, v = 1500 * FT, 110 * MPH
     seg = pd.DataFrame([seg_row("cruise", 60.0, h, h, v, v, 0.0, 0.0)])
     res = evaluate(seg, cora)
-    rho, _ = isa(h)
-    q = 0.5 * rho * v**2
-    cl = cora.mass.takeoff * G / (q * 10.76)
-    k = 1 / (math.pi * 10.76 * 0.636) + 0.388 * 0.0286
-    assert k == pytest.approx(0.0576, rel=1e-3)
-    drag = q * 10.76 * (0.0286 + 0.0243 + k * cl**2)
-    prop = cora.forward_group
-    area = math.pi * prop.radius**2
-    vi = -v / 2 + math.sqrt(v**2 / 4 + drag / (2 * rho * area))
-    p_prop = drag * (v + vi) / 0.88
-    p_model_prop = float(propeller_power(np.array(drag), np.array(v), np.array(rho), area,
-                                         0.88))
-    assert p_model_prop == pytest.approx(p_prop, rel=1e-9)
+    hand = cora_level_cruise(cora, h, v)
+    assert hand["k"] == pytest.approx(0.0576, rel=1e-3)
+    p_model_prop = float(propeller_power(np.array(hand["drag"]), np.array(v),
+                                         np.array(hand["rho"]), hand["area"], 0.88))
+    assert p_model_prop == pytest.approx(hand["p_prop"], rel=1e-9)
     # fixed-pitch propeller speed from blade-element theory (tests/test_performance_propeller)
-    rho_d, a_d = isa(prop.design_altitude)
-    tip_d = prop.design_tip_mach * a_d
-    vd, td = prop.design_speed, prop.design_thrust
-    vi_d = -vd / 2 + math.sqrt(vd**2 / 4 + td / (2 * rho_d * area))
-    ct_d = td / (rho_d * area * tip_d**2)
-    lam0 = (vd + vi_d) / tip_d + 2 * 0.7 / (3 * 2 * math.pi)
-    slope = 3 * 2 * math.pi * ct_d / (2 * 0.7)
-    u, load = v + vi, drag / (rho * area)
-    omega = (u + math.sqrt(u**2 + 4 * lam0 * load / slope)) / (2 * lam0) / prop.radius
-    assert 125 < omega < 140
-    p_d = td * (vd + vi_d) / 0.88
-    volts = sizing_voltage_by_hand(cora, p_d, prop)
-    kv, r = motor_constants(0.95, volts, 2.0, tip_d / prop.radius, p_d)
-    i, vm = motor_point(kv, r, 2.0, omega, p_prop)
-    p_elec = vm * i / 0.95 + 200.0
+    assert 125 < hand["omega"] < 140
+    p_elec = hand["p_elec"]
     p_out = res.timeseries["power"].to_numpy()
     assert np.allclose(p_out, p_elec, rtol=0.002)
     assert 70e3 <= p_out.mean() <= 95e3

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pandas as pd
 import pytest
-from hand_calc import G, isa
+from hand_calc import G, cora_level_cruise, isa
 
 from uamsim import atmosphere
 from uamsim.dilation import air, dilate
@@ -154,13 +154,20 @@ def test_headwind_cruise_airspeed_power_and_ground_speed():
     q = 0.5 * rho * 45.0**2                      # 1186.8 Pa
     cl = CORA.weight / (q * 10.76)                # 0.8535
     k = 1 / (math.pi * 10.76 * 0.636) + 0.388 * 0.0286
-    drag = q * 10.76 * (0.0529 + k * cl**2)       # 1230 N
+    drag = q * 10.76 * (0.0529 + k * cl**2)       # 12 769 x 0.09487 = 1211 N
     t = trim.wingborne(CORA, np.array([rho]), np.array([45.0]), np.zeros(1), np.zeros(1),
                        np.zeros(1))
     assert float(t.fwd_thrust[0]) == pytest.approx(drag, rel=1e-4)
-    # the battery delivers more than the useful power T V (propeller, motor, ESC losses and
-    # the avionics) but not absurdly more (an overall efficiency above 60 %)
-    assert 1.0 < float(cr.power.iloc[0]) / (drag * 45.0) < 1.0 / 0.6
+    # ... and the electrical power of the whole chain by hand at the 45 m/s airspeed
+    # (tests/hand_calc.cora_level_cruise): propeller D (V + v_i) / 0.88, its fixed-pitch
+    # speed, the motor sized at the minimum-SOC bus, V i / 0.95 + 200 W of avionics
+    hand = cora_level_cruise(CORA, H1500, 45.0)
+    assert hand["drag"] == pytest.approx(drag, rel=1e-12)
+    assert cr.power.to_numpy() == pytest.approx(hand["p_elec"], rel=1e-4)   # 72.26 kW
+    # the ground speed would give another power: 35 m/s through calm air needs 62.96 kW
+    # by the same hand chain (a different point of the polar: more induced drag, less
+    # parasite, a slower propeller), 13 % less
+    assert cora_level_cruise(CORA, H1500, 35.0)["p_elec"] < 0.9 * hand["p_elec"]
 
 
 def test_turn_power_is_the_load_factors():
@@ -171,8 +178,8 @@ def test_turn_power_is_the_load_factors():
     rho, _ = isa(H1500)
     q = 0.5 * rho * v**2
     k = 1 / (math.pi * 10.76 * 0.636) + 0.388 * 0.0286
-    cl = n * CORA.weight / (q * 10.76)                    # 0.9391, up from 0.8535
-    drag = q * 10.76 * (0.0529 + k * cl**2)               # 1291 N, up from 1230 N
+    cl = n * CORA.weight / (q * 10.76)                    # 0.9390, up from 0.8534
+    drag = q * 10.76 * (0.0529 + k * cl**2)               # 1324 N, up from 1211 N
     t = trim.wingborne(CORA, np.array([rho]), np.array([v]), np.zeros(1), np.zeros(1),
                        np.zeros(1), np.array([v * omega]))
     assert float(t.cl[0]) == pytest.approx(cl, rel=1e-9)
