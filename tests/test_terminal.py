@@ -4,6 +4,7 @@ double-booked, holding aircraft separated, metering, stands, sectors."""
 from __future__ import annotations
 
 import numpy as np
+import pandas as pd
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -111,11 +112,26 @@ def test_a_departure_never_uses_an_occupied_pad(seed, pads, rate):
         assert not held.any()
 
 
-def test_holding_aircraft_keep_separation():
+@pytest.fixture(scope="module")
+def holding_run():
+    """A busy network (one pad per vertiport, 150 departures an hour) that makes aircraft
+    hold: its scenario and traffic result."""
+    sc = scenario_from_dict(busy_network(3, 1, 150))
+    return sc, simulate(sc)
+
+
+def orbiting(r, t: np.ndarray, flight: np.ndarray) -> np.ndarray:
+    """Mask: ``flight`` is on its holding orbit at time ``t`` (hold_join <= t <= hold_end)."""
+    fl = r.flights.set_index("flight_id")
+    join = fl["hold_join"].reindex(flight).to_numpy()
+    end = fl["hold_end"].reindex(flight).to_numpy()
+    return (t >= join) & (t <= np.where(np.isnan(end), np.inf, end))
+
+
+def test_holding_aircraft_keep_separation(holding_run):
     # An independent pass over the trajectories: the positions of every pair of flights that
     # are orbiting (hold_join .. hold_end) at the same sample time, at least R apart.
-    sc = scenario_from_dict(busy_network(3, 1, 150))
-    r = simulate(sc)
+    sc, r = holding_run
     fl = r.flights.set_index("flight_id")
     tr = r.trajectories
     join = fl["hold_join"].reindex(tr["flight_id"]).to_numpy()
@@ -133,6 +149,61 @@ def test_holding_aircraft_keep_separation():
             assert d[iu].min() >= sc.traffic.min_separation
             pairs += iu[0].size
     assert pairs > 100
+
+
+def test_holding_aircraft_keep_separation_between_the_samples(holding_run):
+    # Between two samples an aircraft flies the straight chord from one to the next (the 2D
+    # simulation moves in straight lines within a step). For two aircraft orbiting over the
+    # whole step [t_k, t_k + dt], their offset is g(s) = g0 + (g1 - g0) s, s in [0, 1], with
+    # g0, g1 the offsets at the two samples; its smallest length is at
+    # s* = clip(-g0 . (g1 - g0) / |g1 - g0|^2, 0, 1). Each chord lies inside its orbit (radius
+    # r about its fix) and the fixes are 1.05 (R + 2 r) apart, so |g(s*)| >= 1.05 R + 0.1 r.
+    sc, r = holding_run
+    dt, big_r = sc.traffic.dt, sc.traffic.min_separation
+    tr = r.trajectories.sort_values(["flight_id", "t"])
+    nxt = tr.groupby("flight_id")[["t", "x", "y"]].shift(-1)
+    seg = pd.DataFrame({"f": tr["flight_id"], "t0": tr["t"], "x0": tr["x"], "y0": tr["y"],
+                        "t1": nxt["t"], "x1": nxt["x"], "y1": nxt["y"]}).dropna()
+    seg = seg[np.isclose(seg["t1"] - seg["t0"], dt)]
+    f, t0, t1 = seg["f"].to_numpy(), seg["t0"].to_numpy(), seg["t1"].to_numpy()
+    seg = seg[orbiting(r, t0, f) & orbiting(r, t1, f)]
+    both = seg.merge(seg, on="t0", suffixes=("_a", "_b"))
+    both = both[both["f_a"] < both["f_b"]]
+    assert len(both) > 100  # the holds overlap: many pairs of orbiting steps
+    g0 = both[["x0_a", "y0_a"]].to_numpy() - both[["x0_b", "y0_b"]].to_numpy()
+    g1 = both[["x1_a", "y1_a"]].to_numpy() - both[["x1_b", "y1_b"]].to_numpy()
+    dg = g1 - g0
+    s = np.clip(-np.einsum("ij,ij->i", g0, dg) / np.maximum(np.einsum("ij,ij->i", dg, dg),
+                                                             1e-12), 0.0, 1.0)
+    d_min = np.hypot(*(g0 + dg * s[:, None]).T)
+    # r = 45 m/s / (3 deg/s) = 859.4 m (the rate-one default): 1.05 x 500 + 0.1 x 859.4 =
+    # 610.9 m, above R = 500 m
+    orbit = sc.traffic.v_max / np.radians(3.0)
+    assert d_min.min() >= 1.05 * big_r + 0.1 * orbit - 1e-6
+    # the run's own LoS record agrees: no episode between two orbiting aircraft
+    los = r.los_events
+    mid = 0.5 * (los["t_start"] + los["t_end"]).to_numpy()
+    assert not (orbiting(r, mid, los["flight_a"].to_numpy())
+                & orbiting(r, mid, los["flight_b"].to_numpy())).any()
+
+
+def test_holding_aircraft_are_apart_from_the_cruise_traffic(holding_run):
+    # docs/vertiports.md: from the start of its hold to its arrival a flight flies in the
+    # terminal layer (1,200 ft below the cruise in the dilation), so it meets only the other
+    # aircraft in that layer; no LoS episode pairs it with one flying at the cruise altitude
+    _, r = holding_run
+    fl = r.flights.set_index("flight_id")
+    start = fl["hold_start"]
+    end = fl["arrival"].fillna(np.inf)
+    los = r.los_events
+    assert len(los)  # the run has episodes to look at
+
+    def terminal(flight: np.ndarray, t: np.ndarray) -> np.ndarray:
+        return (t >= start.reindex(flight).to_numpy()) & (t <= end.reindex(flight).to_numpy())
+
+    a, b = los["flight_a"].to_numpy(), los["flight_b"].to_numpy()
+    for t in (los["t_start"].to_numpy(), los["t_end"].to_numpy()):
+        assert (terminal(a, t) == terminal(b, t)).all()
 
 
 def test_arrivals_enter_through_the_approach_sector():
