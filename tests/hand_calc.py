@@ -125,19 +125,20 @@ def lift_design_current(vehicle) -> float:
     return d["p_d"] / (g.motor.efficiency * sizing_voltage_by_hand(vehicle, d["p_d"], g))
 
 
-def cora_cruise_by_hand(cora, h: float, v: float) -> dict[str, float]:
-    """Level flight of the packaged Cora at altitude ``h`` and speed ``v``: C_L = W / (q S),
-    C_D = 0.0286 + 0.0243 + k C_L^2 with k = 1 / (pi 10.76 0.636) + 0.388 x 0.0286 = 0.0576
-    (SUAVE's polar); propeller power D (V + v_i) / FM (FM 0.88); the fixed-pitch propeller's
-    speed from blade-element theory (thrust coefficient linear in the inflow, design blade
-    C_l 0.7: tests/test_performance_propeller.py); the motor sized by hand (eta 0.95, i0 2 A,
-    min-SOC bus), i = Q Kv + i0; bus power V i / 0.95 + 200 W avionics."""
+def cora_level_cruise(vehicle, h: float, v: float) -> dict[str, float]:
+    """The Cora in steady level flight at airspeed ``v`` and altitude ``h``, by hand from its
+    file's numbers: C_L = W / (q S), C_D = 0.0286 + 0.0243 + k C_L^2 with
+    k = 1 / (pi 10.76 0.636) + 0.388 x 0.0286 = 0.0576 (SUAVE's polar); thrust = drag; the
+    propeller's shaft power D (V + v_i) / FM (FM 0.88); its fixed-pitch speed from
+    blade-element theory (design blade C_L 0.7, a = 2 pi); the motor (efficiency 0.95, no-load
+    current 2 A) sized at the loaded bus at minimum SOC; bus power V i / eta_ESC (0.95) plus
+    the 200 W avionics."""
     rho, _ = isa(h)
     q = 0.5 * rho * v**2
-    cl = cora.mass.takeoff * G / (q * 10.76)
+    cl = vehicle.mass.takeoff * G / (q * 10.76)
     k = 1 / (math.pi * 10.76 * 0.636) + 0.388 * 0.0286
     drag = q * 10.76 * (0.0286 + 0.0243 + k * cl**2)
-    prop = cora.forward_group
+    prop = vehicle.forward_group
     area = math.pi * prop.radius**2
     vi = -v / 2 + math.sqrt(v**2 / 4 + drag / (2 * rho * area))
     p_prop = drag * (v + vi) / 0.88
@@ -151,8 +152,8 @@ def cora_cruise_by_hand(cora, h: float, v: float) -> dict[str, float]:
     u, load = v + vi, drag / (rho * area)
     omega = (u + math.sqrt(u**2 + 4 * lam0 * load / slope)) / (2 * lam0) / prop.radius
     p_d = td * (vd + vi_d) / 0.88
-    volts = sizing_voltage_by_hand(cora, p_d, prop)
+    volts = sizing_voltage_by_hand(vehicle, p_d, prop)
     kv, r = motor_constants(0.95, volts, 2.0, tip_d / prop.radius, p_d)
     i, vm = motor_point(kv, r, 2.0, omega, p_prop)
-    return dict(rho=rho, k=k, drag=drag, area=area, p_prop=p_prop, omega=omega, i=i, vm=vm,
-                p_elec=vm * i / 0.95 + 200.0, design_current=p_d / (0.95 * volts))
+    return dict(rho=rho, q=q, cl=cl, k=k, drag=drag, area=area, p_prop=p_prop, omega=omega,
+                i=i, vm=vm, p_elec=vm * i / 0.95 + 200.0, design_current=p_d / (0.95 * volts))

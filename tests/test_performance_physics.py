@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 from hand_calc import (
     G,
-    cora_cruise_by_hand,
+    cora_level_cruise,
     isa,
     lift_design,
     lift_design_current,
@@ -110,16 +110,17 @@ def test_hover_power_by_hand(name):
 
 
 def test_cruise_110mph_1500ft(cora):
-    """Level at 110 mph, 1500 ft, by hand (hand_calc.cora_cruise_by_hand): SUAVE's polar,
+    """Level at 110 mph, 1500 ft, by hand (hand_calc.cora_level_cruise): SUAVE's polar,
     propeller power D (V + v_i) / FM, the blade-element propeller speed, the motor."""
     h, v = 1500 * FT, 110 * MPH
     seg = pd.DataFrame([seg_row("cruise", 60.0, h, h, v, v, 0.0, 0.0)])
     res = evaluate(seg, cora)
-    c = cora_cruise_by_hand(cora, h, v)
+    c = cora_level_cruise(cora, h, v)
     assert c["k"] == pytest.approx(0.0576, rel=1e-3)
     p_model_prop = float(propeller_power(np.array(c["drag"]), np.array(v), np.array(c["rho"]),
                                          c["area"], 0.88))
     assert p_model_prop == pytest.approx(c["p_prop"], rel=1e-9)
+    # fixed-pitch propeller speed from blade-element theory (tests/test_performance_propeller)
     assert 125 < c["omega"] < 140
     p_out = res.timeseries["power"].to_numpy()
     assert np.allclose(p_out, c["p_elec"], rtol=0.002)
@@ -406,7 +407,7 @@ def test_lift_peak_and_continuous_ratings_from_the_vehicle_file(cora, tmp_path):
 ])
 def test_forward_motor_ratings_from_the_vehicle_file(cora, tmp_path, field, reason, ratio):
     """Cruise at 110 mph, 1500 ft: the propeller motor's current by hand
-    (hand_calc.cora_cruise_by_hand: D = 1.26 kN, shaft power D (V + v_i) / 0.88 = 74 kW,
+    (hand_calc.cora_level_cruise: D = 1.26 kN, shaft power D (V + v_i) / 0.88 = 74 kW,
     i = Q Kv + i0 = 226 A). The default continuous rating is its design-point current
     P_d / (0.95 V_n) = 500 A (3054 N at 110 mph, 1000 ft), and the margins follow it:
     1 - 226 / 500 = 0.55 continuous, 1 - 226 / 750 = 0.70 peak; a peak (1.5 x continuous)
@@ -414,7 +415,7 @@ def test_forward_motor_ratings_from_the_vehicle_file(cora, tmp_path, field, reas
     reason, margin 1 - 1.6 / 1.5 = -0.067 or 1 - 1 / 0.95 = -0.053."""
     h, v = 1500 * FT, 110 * MPH
     seg = pd.DataFrame([seg_row("cruise", 60.0, h, h, v, v, 0.0, 0.0)])
-    c = cora_cruise_by_hand(cora, h, v)
+    c = cora_level_cruise(cora, h, v)
     assert 220 < c["i"] < 232 and 490 < c["design_current"] < 510   # as stated above
     sr = evaluate(seg, cora).segment_results.iloc[0]
     assert sr["margin_forward_motor_continuous"] == pytest.approx(
