@@ -9,6 +9,7 @@ import math
 import subprocess
 import sys
 import textwrap
+import types
 
 import numpy as np
 import pandas as pd
@@ -74,14 +75,27 @@ def test_traffic_parquet_round_trip(sim_run):
 
 
 def test_traffic_package_reads_the_parquet(sim_run):
+    """traffic's ``Traffic.from_file`` reads the export; where traffic cannot be imported (CI
+    installs its files only, and traffic 2.13 does not import under pandas 3: xoolive/traffic
+    issue 537) the same steps run without it: from_file of a ``.parquet`` is
+    ``cls(pd.read_parquet(path))`` (traffic/core/mixins.py, DataFrameMixin.from_file, 2.13),
+    ``flight_ids`` is the ``flight_id`` of each flight, the frame grouped by that column
+    (traffic/core/traffic.py), and a Flight is a time-indexed frame of tz-aware timestamps."""
+    path = export_run(sim_run, "traffic")
     try:
         from traffic.core import Traffic
-    except ImportError as exc:
-        pytest.skip(f"the traffic package is not importable here ({exc}); "
-                    "pip install 'uamsim[tracks]'")
-    t = Traffic.from_file(export_run(sim_run, "traffic"))
+    except ImportError:
+        df = pd.read_parquet(path)
+        t = types.SimpleNamespace(data=df, flight_ids=[str(k) for k, _ in
+                                                       df.groupby("flight_id", sort=False)])
+        # traffic compares and shifts timestamps as UTC instants
+        assert isinstance(df["timestamp"].dtype, pd.DatetimeTZDtype)
+        assert str(df["timestamp"].dt.tz) == "UTC"
+        assert (df.groupby("flight_id")["timestamp"].diff().dropna() > pd.Timedelta(0)).all()
+    else:
+        t = Traffic.from_file(path)
     assert sorted(t.flight_ids) == ["UAM0", "UAM1"]
-    # and it imports back as observed tracks (a traffic object is a track source)
+    # and it imports back as observed tracks (a traffic object is a track source: its .data)
     r = import_tracks(t, dt=10.0)
     assert len(r.flights) == 2
 
