@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import importlib.util
 import math
-from importlib import resources
 
 import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
 from uamsim.cli import app
+from uamsim.pipeline import run_pipeline
 from uamsim.scenario import load_scenario
 
 HAS_SAMPLES = importlib.util.find_spec("traffic") is not None
@@ -142,11 +142,9 @@ def test_cora_verdict_rests_on_the_continuous_current_window(tmp_path):
     resampling step: at 10 s steps instead of 5 s the RMS window doubles, the 5 s excess is
     averaged with the milder seconds around it and the Cora flies the mission - still bound
     by the same limit, now with a small margin (docs/tracks.md)."""
-    sc = tmp_path / "rega10.toml"
-    text = resources.files("uamsim.data.scenarios").joinpath("rega_zurich.toml").read_text()
-    sc.write_text(text.replace('dt = "5 s"', 'dt = "10 s"'))
-    result = CliRunner().invoke(app, ["run", str(sc), "-o", str(tmp_path / "run")])
-    assert result.exit_code == 0, result.output
+    sc = load_scenario("rega_zurich")
+    sc.traffic.dt = 10.0
+    run_pipeline(sc, tmp_path / "run", ["traffic", "dilation", "evaluation"])
     m = pd.read_parquet(tmp_path / "run" / "mission_results.parquet").iloc[0]
     assert bool(m["feasible"])
     assert m["binding_limit"] == "forward_motor_continuous" and 0 < m["binding_margin"] < 0.25
