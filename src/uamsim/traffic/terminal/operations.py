@@ -34,7 +34,9 @@ SciTech 2019, AIAA 2019-0526: touchdown/lift-off pads, stands, pad and turnaroun
 - An arrival not cleared holds: it flies to the nearest free holding fix and orbits it
   (clockwise, at the hold speed) until cleared, then flies straight to the vertiport. Orbits
   are flown exactly (no avoidance: like a published procedure) and are separated from each
-  other by the fixes' spacing (layout.py); everyone else avoids holders as any traffic.
+  other by the fixes' spacing (layout.py); aircraft in the terminal layer on their way to
+  a fix or to the pad avoid holders with the scenario's avoidance (they can come closer
+  than the spacing: losses of separation are counted).
 - A cleared arrival later than its slot (earliest time + ``slot_tolerance``) counts a missed
   arrival slot; it keeps its pad.
 - From the start of its hold to its arrival a flight flies in a terminal layer of its own
