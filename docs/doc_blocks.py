@@ -18,8 +18,7 @@ from __future__ import annotations
 import json
 import tempfile
 import tomllib
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -32,6 +31,7 @@ from uamsim.compare import _aggregate, plan_compare
 from uamsim.pipeline import run_pipeline
 from uamsim.report.comparison import cell
 from uamsim.scenario import Scenario, scenario_from_dict
+from uamsim.sweep.spec import run_hash
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -73,31 +73,60 @@ class Run:
     values: dict[str, str]     # compare's key column -> the value as given
     seed: int
     scenario: Scenario
-    path: Path                 # its run directory (until the comparison is closed)
+    path: Path                 # its run directory (until the Runs are closed)
     summary: dict[str, Any]
 
 
-@contextmanager
-def compare_runs(sc: Scenario, varies: list[tuple[str, list[Any]]], seeds: Sequence[int],
-                 stages: list[str]) -> Iterator[tuple[list[str], list[Run]]]:
-    """Run ``uamsim compare``'s plan for ``varies`` x ``seeds`` here, one run after the other;
-    yields (the table's key columns, the runs), the run directories alive until exit."""
-    plan = plan_compare(sc, varies, list(seeds), stages)
-    by_hash = {r.run_hash: r for r in plan.sweep.runs}
-    source = plan.sweep.base_source
-    with tempfile.TemporaryDirectory(prefix="uamsim-docs-") as tmp:
-        runs: list[Run] = []
-        done: dict[str, Run] = {}
-        for i, (values, seed, h) in enumerate(plan.cases):
-            if h not in done:
-                spec = by_hash[h]
-                run_sc = scenario_from_dict(tomllib.loads(spec.scenario_toml), source=source)
-                path = Path(tmp) / f"run{i}"
-                run_pipeline(run_sc, path, stages, console=Console(quiet=True))
-                summary = json.loads((path / "summary.json").read_text(encoding="utf-8"))
-                done[h] = Run(values, seed, run_sc, path, summary)
-            runs.append(Run(values, seed, done[h].scenario, done[h].path, done[h].summary))
-        yield plan.keys, runs
+class Runs:
+    """Pipeline runs in one temporary directory, each scenario run once (by its run hash,
+    as ``uamsim sweep`` and ``compare`` de-duplicate): ``with Runs() as runs:``."""
+
+    def __init__(self) -> None:
+        self._tmp: tempfile.TemporaryDirectory[str] | None = None
+        self._done: dict[tuple[str, tuple[str, ...]], Run] = {}
+
+    def __enter__(self) -> Runs:
+        self._tmp = tempfile.TemporaryDirectory(prefix="uamsim-docs-")
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        assert self._tmp is not None
+        self._tmp.cleanup()
+        self._done.clear()
+
+    @property
+    def count(self) -> int:
+        """How many pipeline runs were made."""
+        return len(self._done)
+
+    def _run(self, sc: Scenario, stages: list[str], values: dict[str, str]) -> Run:
+        assert self._tmp is not None, "use Runs() as a context manager"
+        key = (run_hash(sc.to_toml()), tuple(stages))
+        if key not in self._done:
+            path = Path(self._tmp.name) / f"run{len(self._done)}"
+            run_pipeline(sc, path, stages, console=Console(quiet=True))
+            summary = json.loads((path / "summary.json").read_text(encoding="utf-8"))
+            self._done[key] = Run(values, sc.seed, sc, path, summary)
+        done = self._done[key]
+        return Run(values, done.seed, done.scenario, done.path, done.summary)
+
+    def single(self, sc: Scenario, stages: list[str]) -> Run:
+        """``uamsim run`` of ``sc`` through ``stages``."""
+        return self._run(sc, stages, {})
+
+    def compare(self, sc: Scenario, varies: list[tuple[str, list[Any]]], seeds: Sequence[int],
+                stages: list[str]) -> tuple[list[str], list[Run]]:
+        """``uamsim compare``'s plan for ``varies`` x ``seeds``, one run after the other;
+        returns (the table's key columns, the runs in the plan's order)."""
+        plan = plan_compare(sc, varies, list(seeds), stages)
+        by_hash = {r.run_hash: r for r in plan.sweep.runs}
+        source = plan.sweep.base_source
+        runs = []
+        for values, _seed, h in plan.cases:
+            spec = by_hash[h]
+            run_sc = scenario_from_dict(tomllib.loads(spec.scenario_toml), source=source)
+            runs.append(self._run(run_sc, stages, values))
+        return plan.keys, runs
 
 
 def compare_table(keys: list[str], runs: list[Run], metrics: Sequence[str],

@@ -25,7 +25,7 @@ from pathlib import Path
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from doc_blocks import ROOT, Run, compare_runs, compare_table, write_blocks  # noqa: E402
+from doc_blocks import ROOT, Run, Runs, compare_table, write_blocks  # noqa: E402
 
 from uamsim.compare import parse_vary  # noqa: E402
 from uamsim.io import read_table  # noqa: E402
@@ -60,7 +60,8 @@ def paper_block() -> str:
     """The seed's comparison, its missions per envelope and profile, its LoS and maneuvers."""
     sc = load_scenario("paper")
     varies = parse_vary(["traffic.envelope=none,vehicle"])
-    with compare_runs(sc, varies, [sc.seed], STAGES) as (keys, runs):
+    with Runs() as done:  # its own: the second profile is flown in the same run folders
+        keys, runs = done.compare(sc, varies, [sc.seed], STAGES)
         lines = [f"`uamsim compare paper --vary traffic.envelope=none,vehicle` (seed {sc.seed}, "
                  "the packaged scenario):", "",
                  compare_table(keys, runs, PAPER_METRICS), "",
@@ -100,7 +101,8 @@ def wind_block(seeds: int = WIND_SEEDS) -> str:
     varies = parse_vary(["traffic.envelope=none,vehicle", "weather.wind.speed=0,10",
                          "weather.wind.direction=270"])
     seed_list = [sc.seed + i for i in range(seeds)]
-    with compare_runs(sc, varies, seed_list, STAGES) as (keys, runs):
+    with Runs() as done:
+        keys, runs = done.compare(sc, varies, seed_list, STAGES)
         table = compare_table(keys, runs, WIND_METRICS,
                               headers=["envelope", "wind speed (m/s)", "wind from (deg)"])
         configs = list(dict.fromkeys(_label(r) for r in runs))
