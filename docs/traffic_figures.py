@@ -1,0 +1,202 @@
+"""The figures of docs/traffic.md, from the packaged paper scenario (traffic stage only):
+
+- ``traffic-paper``: the paper run with the original's ramp-up (default) and the schedule rule;
+- ``traffic-chatter``: the MVP chattering encounter at dt = 1 s (seed 6, schedule ramp-up): the
+  pair, how long it stays in loss of separation, its distances and times to CPA, its heading
+  reversals; and the same run under the vehicle's envelope (``traffic.envelope = "vehicle"``);
+- ``traffic-seeds``: ten seeds (0-9) of the paper settings at dt = 10 s and 1 s, with the
+  envelope off and on: mean length ratio, LoS episodes, heading reversals per flight hour.
+
+    python docs/traffic_figures.py            # print the blocks
+    python docs/traffic_figures.py --write    # put them into docs/traffic.md
+
+tests/test_docs_traffic.py regenerates them and fails when the page disagrees. No number of
+these blocks is typed by hand.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from doc_blocks import ROOT, Run, Runs, write_blocks  # noqa: E402
+
+from uamsim.compare import parse_vary  # noqa: E402
+from uamsim.io import read_table  # noqa: E402
+from uamsim.scenario import load_scenario  # noqa: E402
+
+SCRIPT = "traffic_figures.py"
+PAGE = ROOT / "docs" / "traffic.md"
+PAPER, CHATTER, SEEDS = "traffic-paper", "traffic-chatter", "traffic-seeds"
+STAGES = ["traffic"]
+CHATTER_SEED = 6
+TEN_SEEDS = tuple(range(10))
+#: a flight with more reversals than this chatters (the others have a handful at most)
+CHATTERING = 100
+
+
+def _s(x: float) -> str:
+    return f"{x:.0f} s"
+
+
+def paper_block(done: Runs) -> str:
+    sc = load_scenario("paper")
+    _, runs = done.compare(sc, parse_vary(["traffic.level.ramp=original,schedule"]),
+                           [sc.seed], STAGES)
+    t = [r.summary["traffic"] for r in runs]
+
+    def row(label: str, cells: Sequence[str]) -> str:
+        return f"| {label} | " + " | ".join(cells) + " |"
+
+    lines = [f"`uamsim traffic` on the packaged `paper` scenario (seed {sc.seed}), and with "
+             "`traffic.level.ramp = \"schedule\"`:", "",
+             "| | original ramp-up (default) | schedule ramp-up |", "| --- | --- | --- |",
+             row("t_density / t0 / end of run",
+                 [f"{_s(m['t_density'])} / {_s(m['t0'])} / {_s(m['t_end'])}" for m in t]),
+             row("flights created / finished",
+                 [f"{m['flights_created']} / {m['finished']}" for m in t]),
+             row("valid: finished / airborne at end / waiting at end",
+                 [f"{m['valid_finished']} / {m['airborne_at_end']} / {m['grounded_at_end']}"
+                  for m in t]),
+             row("flight hours: all valid / valid finished",
+                 [f"{m['flight_hours']:.2f} h / {m['flight_hours_finished']:.2f} h" for m in t]),
+             row("LoS, NMAC", [f"{m['los_count']}, {m['nmac_count']}" for m in t]),
+             row("throughput", [f"{m['throughput_per_min']:.3f} per min" for m in t]),
+             row("time efficiency, length ratio",
+                 [f"{m['time_efficiency']:.5f}, {m['length_ratio']:.5f}" for m in t]),
+             row("mean ground delay", [f"{m['ground_delay_mean']:.1f} s" for m in t]),
+             row("heading reversals", [str(m["heading_reversals"]) for m in t])]
+    return "\n".join(lines)
+
+
+def _pair_track(run: Run, a: int, b: int, t0: float, t1: float) -> pd.DataFrame:
+    """The pair at the step times of [t0, t1]: its distance, and the time to CPA each
+    ownship's MVP sees (its desired velocity, at v_max towards its destination, against the
+    velocity the intruder flew into that step), both ownships' values in one column."""
+    tr = read_table(run.path / "trajectories.parquet")
+    fl = read_table(run.path / "flights.parquet").set_index("flight_id")
+    v_max = float(run.scenario.traffic.v_max)
+    own = {}
+    for f in (a, b):
+        g = tr[tr["flight_id"] == f].sort_values("t").set_index("t")
+        g["vx_in"], g["vy_in"] = g["vx"].shift(1), g["vy"].shift(1)  # flown into t
+        own[f] = g
+    both = own[a].merge(own[b], left_index=True, right_index=True, suffixes=("_a", "_b"))
+    both = both[(both.index >= t0) & (both.index <= t1)]
+    out = {"d": np.hypot(both["x_b"] - both["x_a"], both["y_b"] - both["y_a"])}
+    for me, you in (("a", "b"), ("b", "a")):
+        goal = fl.loc[a if me == "a" else b, ["destination_x", "destination_y"]]
+        gx = float(goal.iloc[0]) - both[f"x_{me}"]
+        gy = float(goal.iloc[1]) - both[f"y_{me}"]
+        norm = np.hypot(gx, gy)
+        dpx, dpy = both[f"x_{you}"] - both[f"x_{me}"], both[f"y_{you}"] - both[f"y_{me}"]
+        dvx = both[f"vx_in_{you}"] - v_max * gx / norm
+        dvy = both[f"vy_in_{you}"] - v_max * gy / norm
+        out[f"t_cpa_{me}"] = -(dpx * dvx + dpy * dvy) / (dvx ** 2 + dvy ** 2)
+    return pd.DataFrame(out, index=both.index)
+
+
+def _longest_episode(run: Run) -> pd.Series:
+    los = read_table(run.path / "los_events.parquet")
+    los = los.assign(duration=los["t_end"] - los["t_start"])
+    return los.sort_values("duration", ascending=False).iloc[0]
+
+
+def chatter_block(done: Runs) -> str:
+    sc = load_scenario("paper")
+    varies = parse_vary(['traffic.dt="1 s"', "traffic.level.ramp=schedule",
+                         "traffic.envelope=none,vehicle"])
+    _, (free, env) = done.compare(sc, varies, [CHATTER_SEED], STAGES)
+    v_max = float(free.scenario.traffic.v_max)
+    ep = _longest_episode(free)
+    a, b = int(ep["flight_a"]), int(ep["flight_b"])
+    track = _pair_track(free, a, b, float(ep["t_start"]), float(ep["t_end"]))
+    fl = read_table(free.path / "flights.parquet").set_index("flight_id")
+    tc = pd.concat([track["t_cpa_a"], track["t_cpa_b"]]).dropna()
+    flown = fl["arrival"] - fl["actual_departure"]
+    slow = max((a, b), key=lambda f: flown[f] / fl.loc[f, "ideal_length"])
+    tf, te = free.summary["traffic"], env.summary["traffic"]
+    ep_env = _longest_episode(env)
+    return "\n".join([
+        f"Seed {CHATTER_SEED}, `traffic.dt = \"1 s\"`, `traffic.level.ramp = \"schedule\"`, "
+        "`traffic.envelope = \"none\"`:", "",
+        f"- longest loss of separation: flights {a} and {b}, from {ep['t_start']:.0f} s for "
+        f"{ep['t_end'] - ep['t_start']:.0f} s, closest {ep['min_separation']:.1f} m; over it "
+        f"the two stay {track['d'].min():.0f}-{track['d'].max():.0f} m apart at the step "
+        f"times, and the time to CPA each one's MVP sees (its desired velocity against the "
+        f"other's) is {tc.quantile(0.1):.1f}-{tc.quantile(0.9):.1f} s (10th-90th percentile; "
+        f"R = {float(free.scenario.traffic.min_separation):.0f} m);",
+        f"- heading reversals: flight {a} {int(fl.loc[a, 'heading_reversals'])}, flight {b} "
+        f"{int(fl.loc[b, 'heading_reversals'])}; the run's valid flights "
+        f"{tf['heading_reversals']} ({tf['heading_reversals_per_flight_hour']:.1f} per flight "
+        f"hour), {tf['los_count']} LoS episodes;",
+        f"- flight {slow} flies {flown[slow]:.0f} s for a trip of "
+        f"{fl.loc[slow, 'ideal_length']:.0f} m, {fl.loc[slow, 'ideal_length'] / v_max:.0f} s "
+        "at v_max.", "",
+        "The same run with `traffic.envelope = \"vehicle\"`: "
+        f"{te['heading_reversals']} heading reversals, {te['los_count']} LoS episodes "
+        f"({te['nmac_count']} NMAC), the longest flights {int(ep_env['flight_a'])} and "
+        f"{int(ep_env['flight_b'])} for {ep_env['t_end'] - ep_env['t_start']:.0f} s, closest "
+        f"{ep_env['min_separation']:.1f} m."])
+
+
+def _chatters(run: Run) -> bool:
+    """Has a valid flight of the run more than CHATTERING heading reversals?"""
+    fl = read_table(run.path / "flights.parquet")
+    return bool((fl.loc[fl["valid"], "heading_reversals"] > CHATTERING).any())
+
+
+def seeds_block(done: Runs, seeds: Sequence[int] = TEN_SEEDS) -> str:
+    sc = load_scenario("paper")
+    cases = [("10 s", "none"), ("10 s", "vehicle"), ("1 s", "none"), ("1 s", "vehicle")]
+    lines = [f"Seeds {seeds[0]}-{seeds[-1]} of the paper settings (the original's ramp-up); "
+             "mean over the seeds, the per-seed values in brackets:", "",
+             "| dt | envelope | mean length ratio | LoS episodes per run | heading reversals "
+             "per flight hour (valid flights, pooled) | heading reversals per run |",
+             "| --- | --- | --- | --- | --- | --- |"]
+    chattering: dict[tuple[str, str], list[int]] = {}
+    for dt, envelope in cases:
+        _, runs = done.compare(sc, parse_vary([f'traffic.dt="{dt}"',
+                                               f"traffic.envelope={envelope}"]),
+                               list(seeds), STAGES)
+        t = [r.summary["traffic"] for r in runs]
+        los = [m["los_count"] for m in t]
+        rev = [m["heading_reversals"] for m in t]
+        hours = sum(m["flight_hours"] for m in t)
+        chattering[(dt, envelope)] = [r.seed for r in runs if _chatters(r)]
+        lines.append(
+            f"| {dt} | {envelope} | {np.mean([m['length_ratio'] for m in t]):.4f} | "
+            f"{np.mean(los):.1f} ({', '.join(map(str, los))}) | {sum(rev) / hours:.2f} | "
+            f"{np.mean(rev):.1f} ({', '.join(map(str, rev))}) |")
+    lines.append("")
+    for (dt, envelope), hit in chattering.items():
+        lines.append(f"- dt {dt}, envelope {envelope}: seeds with a valid flight of more than "
+                     f"{CHATTERING} reversals: {', '.join(map(str, hit)) or 'none'}.")
+    return "\n".join(lines)
+
+
+def blocks(names: Sequence[str] = (PAPER, CHATTER, SEEDS)) -> dict[str, str]:
+    makers = {PAPER: paper_block, CHATTER: chatter_block, SEEDS: seeds_block}
+    with Runs() as done:
+        return {n: makers[n](done) for n in names}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--write", action="store_true", help="replace the blocks in the page")
+    args = ap.parse_args()
+    texts = blocks()
+    for name, text in texts.items():
+        print(f"--- {name}\n{text}\n")
+    if args.write:
+        write_blocks(SCRIPT, {n: (PAGE, t) for n, t in texts.items()})
+
+
+if __name__ == "__main__":
+    main()
