@@ -39,6 +39,9 @@ CHATTER_SEED = 6
 TEN_SEEDS = tuple(range(10))
 #: a flight with more reversals than this chatters (the others have a handful at most)
 CHATTERING = 100
+#: the pair-alone replay starts this long before the episode (where the replay through the
+#: original's code started, docs/traffic.md) and runs this long
+REPLAY_LEAD, REPLAY_STEPS = 7.0, 700
 
 
 def _s(x: float) -> str:
@@ -108,6 +111,43 @@ def _longest_episode(run: Run) -> pd.Series:
     return los.sort_values("duration", ascending=False).iloc[0]
 
 
+def pair_alone(run: Run, a: int, b: int, t_start: float) -> dict[str, float]:
+    """uamsim's MVP, speed clamp and move on the pair alone, from its recorded state at the
+    step time REPLAY_LEAD before ``t_start`` (positions, the velocities flown into that step,
+    destinations), REPLAY_STEPS steps of the run's dt: the reversals of each flight, the step
+    times in loss of separation, and the reversals in the last 100 steps (still cycling?)."""
+    from uamsim.traffic.avoidance import clamp_speed, mvp
+
+    tr = run.scenario.traffic
+    dt = float(tr.dt)
+    t0 = np.floor(t_start) - REPLAY_LEAD
+    rec = read_table(run.path / "trajectories.parquet")
+    fl = read_table(run.path / "flights.parquet").set_index("flight_id")
+    now = rec[rec["flight_id"].isin([a, b]) & (rec["t"] == t0)].set_index("flight_id")
+    before = rec[rec["flight_id"].isin([a, b]) & (rec["t"] == t0 - dt)].set_index("flight_id")
+    p = now.loc[[a, b], ["x", "y"]].to_numpy(float)
+    v = before.loc[[a, b], ["vx", "vy"]].to_numpy(float)
+    dest = fl.loc[[a, b], ["destination_x", "destination_y"]].to_numpy(float)
+    own, intr = np.array([0, 1]), np.array([1, 0])
+    reversals = np.zeros((REPLAY_STEPS, 2), dtype=bool)
+    in_los = 0
+    for k in range(REPLAY_STEPS):
+        to_goal = dest - p
+        d = np.hypot(to_goal[:, 0], to_goal[:, 1])
+        if (d < float(tr.goal_tolerance)).any():
+            break
+        vd = to_goal * (np.minimum(float(tr.v_max), d / dt) / d)[:, None]
+        v_new = mvp(p, v, vd, own, intr, float(tr.min_separation), float(tr.sensing_radius),
+                    tr.mvp)
+        v_new = clamp_speed(v_new, vd, float(tr.v_min), float(tr.v_max))
+        reversals[k] = (v_new * v).sum(axis=1) < 0
+        p, v = p + v_new * dt, v_new
+        in_los += int(np.hypot(*(p[0] - p[1])) < float(tr.min_separation))
+    return {"t0": t0, "steps": k + 1, "rev_a": int(reversals[:, 0].sum()),
+            "rev_b": int(reversals[:, 1].sum()), "los_steps": in_los,
+            "last": int(reversals[-100:].sum())}
+
+
 def chatter_block(done: Runs) -> str:
     sc = load_scenario("paper")
     varies = parse_vary(['traffic.dt="1 s"', "traffic.level.ramp=schedule",
@@ -123,6 +163,7 @@ def chatter_block(done: Runs) -> str:
     slow = max((a, b), key=lambda f: flown[f] / fl.loc[f, "ideal_length"])
     tf, te = free.summary["traffic"], env.summary["traffic"]
     ep_env = _longest_episode(env)
+    rep = pair_alone(free, a, b, float(ep["t_start"]))
     return "\n".join([
         f"Seed {CHATTER_SEED}, `traffic.dt = \"1 s\"`, `traffic.level.ramp = \"schedule\"`, "
         "`traffic.envelope = \"none\"`:", "",
@@ -139,6 +180,11 @@ def chatter_block(done: Runs) -> str:
         f"- flight {slow} flies {flown[slow]:.0f} s for a trip of "
         f"{fl.loc[slow, 'ideal_length']:.0f} m, {fl.loc[slow, 'ideal_length'] / v_max:.0f} s "
         "at v_max.", "",
+        f"The pair alone (`pair_alone` of docs/traffic_figures.py: uamsim's `mvp`, "
+        f"`clamp_speed` and move, stepped from the recorded state at {rep['t0']:.0f} s for "
+        f"{REPLAY_STEPS} steps of {float(free.scenario.traffic.dt):g} s): {rep['steps']} steps "
+        f"flown, {rep['rev_a']} and {rep['rev_b']} reversals, in loss of separation at "
+        f"{rep['los_steps']} step times, {rep['last']} reversals in the last 100 steps.", "",
         "The same run with `traffic.envelope = \"vehicle\"`: "
         f"{te['heading_reversals']} heading reversals, {te['los_count']} LoS episodes "
         f"({te['nmac_count']} NMAC), the longest flights {int(ep_env['flight_a'])} and "

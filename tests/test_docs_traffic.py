@@ -69,6 +69,10 @@ def test_chattering_encounter_and_the_envelope(script):
     lo, hi = (float(x) for x in re.search(r"sees .*? is ([\d.]+)-([\d.]+) s", free).groups())
     assert hi < 1.1 * 500 / 45.0       # below the time to cover R' = 550 m at v_max (12.2 s)
     assert lo > 0
+    # the pair alone, stepped through uamsim's MVP from its recorded state, keeps cycling to
+    # the end of the replay: every one of the steps flown, reversals in the last 100 steps
+    alone = re.search(r"(\d+) steps flown, .* (\d+) reversals in the last 100 steps", free)
+    assert int(alone.group(1)) == script.REPLAY_STEPS and int(alone.group(2)) > 100
     # with the envelope: not one reversal
     assert re.search(r": 0 heading reversals,", env)
 
