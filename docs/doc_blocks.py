@@ -15,10 +15,11 @@ here is the one ``uamsim compare`` prints, restricted to the columns a page show
 
 from __future__ import annotations
 
+import argparse
 import json
 import tempfile
 import tomllib
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -65,6 +66,30 @@ def write_blocks(script: str, blocks: dict[str, tuple[Path, str]]) -> None:
         doc = path.read_text(encoding="utf-8")
         path.write_text(doc.replace(old, block(name, script, text)), encoding="utf-8")
         print(f"updated {path.relative_to(ROOT)} ({name})")
+
+
+def main(doc: str | None, script: str, page: Path, make: Callable[[], dict[str, str]]) -> None:
+    """A generator script's command line: print its blocks, ``--write`` puts them in ``page``."""
+    ap = argparse.ArgumentParser(description=(doc or script).splitlines()[0])
+    ap.add_argument("--write", action="store_true", help=f"replace the blocks in {page.name}")
+    args = ap.parse_args()
+    texts = make()
+    for name, text in texts.items():
+        print(f"--- {name}\n{text}\n")
+    if args.write:
+        write_blocks(script, {n: (page, t) for n, t in texts.items()})
+
+
+def mission_split(mr: pd.DataFrame) -> tuple[str, str]:
+    """(infeasible missions by first failed segment and reason, feasible by binding limit),
+    most first, as docs/paper_sensitivity.py words them."""
+    bad = mr[~mr["feasible"]].groupby(["first_failed_segment", "reason"]).size()
+    fails = ", ".join(f"{s} ({r}) {n}" for (s, r), n in
+                      sorted(bad.items(), key=lambda kv: (-kv[1], kv[0])))
+    binding = mr.loc[mr["feasible"], "binding_limit"].value_counts()
+    bound = ", ".join(f"{k} {n}" for k, n in sorted(binding.items(),
+                                                      key=lambda kv: (-kv[1], kv[0])))
+    return fails or "none", bound or "none"
 
 
 # ---------------------------------------------------------------- compare, in this process

@@ -17,7 +17,6 @@ number of these blocks is typed by hand.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -25,7 +24,8 @@ from pathlib import Path
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from doc_blocks import ROOT, Run, Runs, compare_table, write_blocks  # noqa: E402
+import doc_blocks  # noqa: E402
+from doc_blocks import ROOT, Run, Runs, compare_table  # noqa: E402
 
 from uamsim.compare import parse_vary  # noqa: E402
 from uamsim.io import read_table  # noqa: E402
@@ -43,17 +43,6 @@ WIND_METRICS = ("los_per_flight_hour", "nmac_per_flight_hour", "throughput_per_m
                 "time_efficiency", "feasible_missions", "feasible_share")
 WIND_SEEDS = 5
 KWH = 3.6e6
-
-
-def _split(mr: pd.DataFrame) -> tuple[str, str]:
-    """(infeasible missions by first failed segment and reason, feasible by binding limit)."""
-    bad = mr[~mr["feasible"]].groupby(["first_failed_segment", "reason"]).size()
-    fails = ", ".join(f"{s} ({r}) {n}" for (s, r), n in
-                      sorted(bad.items(), key=lambda kv: (-kv[1], kv[0])))
-    binding = mr.loc[mr["feasible"], "binding_limit"].value_counts()
-    bound = ", ".join(f"{k} {n}" for k, n in sorted(binding.items(),
-                                                      key=lambda kv: (-kv[1], kv[0])))
-    return fails or "none", bound or "none"
 
 
 def paper_block() -> str:
@@ -74,7 +63,7 @@ def paper_block() -> str:
                     r.scenario.dilation.profile = profile
                     run_pipeline(r.scenario, r.path, ["dilation", "evaluation"])
                 mr = read_table(r.path / "mission_results.parquet")
-                fails, bound = _split(mr)
+                fails, bound = doc_blocks.mission_split(mr)
                 lines.append(f"| {r.values['envelope']} | {label} (`{profile}`) | {len(mr)} | "
                              f"{int(mr['feasible'].sum())} | {fails} | {bound} |")
         lines.append("")
@@ -154,14 +143,7 @@ def blocks(names: Sequence[str] = (PAPER, WIND)) -> dict[str, str]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--write", action="store_true", help="replace the blocks in the page")
-    args = ap.parse_args()
-    texts = blocks()
-    for name, text in texts.items():
-        print(f"--- {name}\n{text}\n")
-    if args.write:
-        write_blocks(SCRIPT, {n: (PAGE, t) for n, t in texts.items()})
+    doc_blocks.main(__doc__, SCRIPT, PAGE, blocks)
 
 
 if __name__ == "__main__":

@@ -16,7 +16,6 @@ these blocks is typed by hand.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -25,7 +24,8 @@ import numpy as np
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from doc_blocks import ROOT, Run, Runs, write_blocks  # noqa: E402
+import doc_blocks  # noqa: E402
+from doc_blocks import ROOT, Run, Runs  # noqa: E402
 
 from uamsim.compare import parse_vary  # noqa: E402
 from uamsim.io import read_table  # noqa: E402
@@ -234,14 +234,7 @@ def blocks(names: Sequence[str] = (PAPER, CHATTER, SEEDS)) -> dict[str, str]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--write", action="store_true", help="replace the blocks in the page")
-    args = ap.parse_args()
-    texts = blocks()
-    for name, text in texts.items():
-        print(f"--- {name}\n{text}\n")
-    if args.write:
-        write_blocks(SCRIPT, {n: (PAGE, t) for n, t in texts.items()})
+    doc_blocks.main(__doc__, SCRIPT, PAGE, blocks)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,6 @@ these blocks is typed by hand.
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from pathlib import Path
@@ -25,7 +24,8 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from doc_blocks import ROOT, Run, Runs, compare_table, write_blocks  # noqa: E402
+import doc_blocks  # noqa: E402
+from doc_blocks import ROOT, Run, Runs, compare_table  # noqa: E402
 
 from uamsim.compare import parse_vary  # noqa: E402
 from uamsim.io import read_table  # noqa: E402
@@ -153,14 +153,7 @@ def blocks() -> tuple[dict[str, str], int]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--write", action="store_true", help="replace the blocks in the page")
-    args = ap.parse_args()
-    texts, _ = blocks()
-    for name, text in texts.items():
-        print(f"--- {name}\n{text}\n")
-    if args.write:
-        write_blocks(SCRIPT, {n: (PAGE, t) for n, t in texts.items()})
+    doc_blocks.main(__doc__, SCRIPT, PAGE, lambda: blocks()[0])
 
 
 if __name__ == "__main__":

@@ -6,44 +6,20 @@ wind) hold for the regenerated figures."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import pytest
-
-SCRIPT = Path(__file__).resolve().parent.parent / "docs" / "envelope_wind.py"
+from docs_helpers import check_block, load_doc_script, md_rows
 
 
 @pytest.fixture(scope="module")
 def script():
-    spec = importlib.util.spec_from_file_location("envelope_wind_doc", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # the helpers' dataclass looks its module up
-    spec.loader.exec_module(module)
-    return module
-
-
-def _rows(text: str, first: str) -> list[list[str]]:
-    """The cells of the Markdown rows of ``text`` whose first cell starts with ``first``."""
-    return [[c.strip() for c in ln.strip("|").split("|")] for ln in text.splitlines()
-            if ln.startswith(f"| {first}")]
-
-
-def _check_page(script, name: str, text: str) -> None:
-    import doc_blocks  # on sys.path: the script put docs/ there
-
-    expected = doc_blocks.block(name, script.SCRIPT, text)
-    assert doc_blocks.current_block(name, script.SCRIPT, script.PAGE) == expected, (
-        f"{script.PAGE.name}: the {name} figures changed; run python docs/{script.SCRIPT} "
-        "--write")
+    return load_doc_script("envelope_wind")
 
 
 def test_envelope_comparison_is_the_paper_run(script):
     text = script.paper_block()
-    _check_page(script, script.PAPER, text)
-    missions = {(r[0], r[1].split(" (")[0]): r for r in _rows(text, "none |")
-                + _rows(text, "vehicle |") if len(r) == 6}
+    check_block(script, script.PAPER, text)
+    missions = {(r[0], r[1].split(" (")[0]): r for r in md_rows(text, "none |")
+                + md_rows(text, "vehicle |") if len(r) == 6}
     # the page: with the envelope every Table 4 failure is the reserve, the stall failures of
     # the envelope-free run are gone; the authors' profile keeps only its procedures' stalls
     assert "(stall)" in missions[("none", "Table 4")][4]
@@ -61,15 +37,15 @@ def test_envelope_comparison_is_the_paper_run(script):
 def test_wind_comparison_is_the_paper_run(script):
     """Twenty runs (two envelopes x two winds x five seeds): about 25 s."""
     text = script.wind_block()
-    _check_page(script, script.WIND, text)
-    compare = {(r[0], r[1]): r for r in _rows(text, "none |") + _rows(text, "vehicle |")}
+    check_block(script, script.WIND, text)
+    compare = {(r[0], r[1]): r for r in md_rows(text, "none |") + md_rows(text, "vehicle |")}
     # the envelope-free traffic ignores the wind: LoS, NMAC, throughput, time efficiency alike
     assert compare[("none", "0")][3:7] == compare[("none", "10")][3:7]
     assert compare[("vehicle", "0")][3:7] != compare[("vehicle", "10")][3:7]
     # under the envelope no mission stalls, calm or windy; without it the wind adds stalls
-    stalls = [r for r in _rows(text, "") if len(r) == 5 and r[0].endswith(": stall")]
+    stalls = [r for r in md_rows(text, "") if len(r) == 5 and r[0].endswith(": stall")]
     assert stalls and all(r[3] == r[4] == "0" for r in stalls)
     assert sum(int(r[2]) for r in stalls) > sum(int(r[1]) for r in stalls)
     # a headwind costs more than a tailwind saves: energy per km rises with the wind
-    per_km = [float(c) for c in _rows(text, "mission energy per km")[0][1:]]
+    per_km = [float(c) for c in md_rows(text, "mission energy per km")[0][1:]]
     assert per_km[1] > per_km[0] and per_km[3] > per_km[2]

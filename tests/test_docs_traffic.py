@@ -6,15 +6,11 @@ dt = 10 s uamsim's means sit near the original simulator's."""
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import re
-import sys
-from pathlib import Path
 
 import pytest
-
-SCRIPT = Path(__file__).resolve().parent.parent / "docs" / "traffic_figures.py"
+from docs_helpers import check_block, load_doc_script, md_rows
 
 # The original simulator over ten seeds of the paper settings at dt = 10 s (colineRamee/
 # UAM_simulator_scitech2021 run outside this repository; the figures issue 15 quotes):
@@ -24,27 +20,14 @@ ORIGINAL_DT10 = (1.0013, 3.2)
 
 @pytest.fixture(scope="module")
 def script():
-    spec = importlib.util.spec_from_file_location("traffic_figures_doc", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
-
-
-def _check_page(script, name: str, text: str) -> None:
-    import doc_blocks  # on sys.path: the script put docs/ there
-
-    assert doc_blocks.current_block(name, script.SCRIPT, script.PAGE) == \
-        doc_blocks.block(name, script.SCRIPT, text), (
-        f"{script.PAGE.name}: the {name} figures changed; run python docs/{script.SCRIPT} "
-        "--write")
+    return load_doc_script("traffic_figures")
 
 
 def test_paper_run_table_is_the_paper_run(script):
     """Two traffic-only runs of the paper scenario (about 1.5 s)."""
     with script.Runs() as done:
         text = script.paper_block(done)
-    _check_page(script, script.PAPER, text)
+    check_block(script, script.PAPER, text)
     row = next(ln for ln in text.splitlines() if ln.startswith("| valid: finished"))
     # the stop rule: both ramp-up rules stop at the scenario's 100 valid finished flights
     assert [c.strip().split(" / ")[0] for c in row.strip("|").split("|")[1:]] == ["100", "100"]
@@ -60,7 +43,7 @@ def test_chattering_encounter_and_the_envelope(script):
     """Seed 6 at dt = 1 s, envelope off and on (two traffic-only runs, about 6 s)."""
     with script.Runs() as done:
         text = script.chatter_block(done)
-    _check_page(script, script.CHATTER, text)
+    check_block(script, script.CHATTER, text)
     free, env = text.split("The same run with")
     # without the envelope both flights of the longest episode chatter (hundreds of reversals)
     a, b = (int(n) for n in re.search(r"flight \d+ (\d+), flight \d+ (\d+);", free).groups())
@@ -82,10 +65,8 @@ def test_ten_seed_study(script):
     """Forty traffic-only runs (ten seeds, dt 10 s and 1 s, envelope off and on): about 70 s."""
     with script.Runs() as done:
         text = script.seeds_block(done)
-    _check_page(script, script.SEEDS, text)
-    rows = {(r[0], r[1]): r for r in (
-        [c.strip() for c in ln.strip("|").split("|")] for ln in text.splitlines()
-        if ln.startswith(("| 10 s", "| 1 s")))}
+    check_block(script, script.SEEDS, text)
+    rows = {(r[0], r[1]): r for r in md_rows(text, "10 s") + md_rows(text, "1 s")}
 
     def num(key: tuple[str, str], col: int) -> float:
         return float(rows[key][col].split(" ")[0])

@@ -7,22 +7,13 @@ the packaged scenario (about 6 s)."""
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import pytest
-
-SCRIPT = Path(__file__).resolve().parent.parent / "docs" / "vertiport_figures.py"
+from docs_helpers import check_block, load_doc_script, md_rows
 
 
 @pytest.fixture(scope="module")
 def script():
-    spec = importlib.util.spec_from_file_location("vertiport_figures_doc", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    spec.loader.exec_module(module)
-    return module
+    return load_doc_script("vertiport_figures")
 
 
 @pytest.fixture(scope="module")
@@ -30,20 +21,10 @@ def made(script):
     return script.blocks()
 
 
-def _rows(text: str, first: str) -> list[list[str]]:
-    return [[c.strip() for c in ln.strip("|").split("|")] for ln in text.splitlines()
-            if ln.startswith(f"| {first}")]
-
-
 def test_page_holds_the_generated_blocks(script, made):
-    import doc_blocks  # on sys.path: the script put docs/ there
-
     texts, _ = made
     for name, text in texts.items():
-        assert doc_blocks.current_block(name, script.SCRIPT, script.PAGE) == \
-            doc_blocks.block(name, script.SCRIPT, text), (
-            f"{script.PAGE.name}: the {name} figures changed; run python docs/"
-            f"{script.SCRIPT} --write")
+        check_block(script, name, text)
 
 
 def test_the_packaged_run_is_one_run_of_each_study(made):
@@ -56,7 +37,7 @@ def test_the_packaged_run_is_one_run_of_each_study(made):
 
 def test_capacity_study_says_what_the_page_says(script, made):
     texts, _ = made
-    jfk = {r[0]: r for r in _rows(texts[script.CAPACITY], "") if len(r) == 6
+    jfk = {r[0]: r for r in md_rows(texts[script.CAPACITY], "") if len(r) == 6
            and r[0] in ("1", "2", "4")}
     # one pad: JFK's departures starved (arrivals have priority), more reserve failures
     assert int(jfk["1"][2]) < int(jfk["2"][2])
@@ -64,14 +45,14 @@ def test_capacity_study_says_what_the_page_says(script, made):
     # four pads: nobody holds at JFK, the holds left are at the other vertiports
     assert jfk["4"][1] == "no arrival holds" and jfk["4"][3] != "none"
     # the per-vertiport table of the plain run is JFK's 2-pad row of the study
-    run = {r[0]: r for r in _rows(texts[script.RUN], "JFK")}
+    run = {r[0]: r for r in md_rows(texts[script.RUN], "JFK")}
     assert run["JFK"][1] == "2" and f"up to {run['JFK'][10]} s" in jfk["2"][1]
 
 
 def test_speed_floor_removes_the_cruise_stalls(script, made):
     texts, _ = made
     text = texts[script.VMIN]
-    table = {r[0]: r for r in _rows(text, "") if len(r) == 6 and r[0] in ("0", "40")}
+    table = {r[0]: r for r in md_rows(text, "") if len(r) == 6 and r[0] in ("0", "40")}
     assert float(table["40"][5]) > float(table["0"][5])          # feasible share rises
     hold0, hold40 = float(table["0"][1]), float(table["40"][1])
     assert abs(hold40 - hold0) < 0.1 * hold0                     # holds hardly change
