@@ -17,6 +17,7 @@ import argparse
 import copy
 import json
 import math
+import sys
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,12 +25,15 @@ from typing import Any
 
 import pandas as pd
 
-from uamsim import sensitivity as S
-from uamsim.io import read_table
-from uamsim.pipeline import run_pipeline
-from uamsim.scenario import Scenario, load_scenario
-from uamsim.vehicles import VehicleFile, vehicle_from_dict
-from uamsim.vehicles.overrides import apply_overrides
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import doc_blocks  # noqa: E402
+
+from uamsim import sensitivity as S  # noqa: E402
+from uamsim.io import read_table  # noqa: E402
+from uamsim.pipeline import run_pipeline  # noqa: E402
+from uamsim.scenario import Scenario, load_scenario  # noqa: E402
+from uamsim.vehicles import VehicleFile, vehicle_from_dict  # noqa: E402
+from uamsim.vehicles.overrides import apply_overrides  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 STUDY = ("paper-sensitivity", ROOT / "docs" / "sensitivity.md")
@@ -39,9 +43,7 @@ PROFILES = (("uber_elevate", "Table 4"), ("sarkar2021_code", "authors'"))
 LB = 0.45359237
 
 
-def markers(name: str) -> tuple[str, str]:
-    return (f"<!-- {name}:begin (python docs/paper_sensitivity.py --write) -->",
-            f"<!-- {name}:end -->")
+SCRIPT = "paper_sensitivity.py"
 
 
 # ---------------------------------------------------------------- the sensitivity study
@@ -63,14 +65,7 @@ def _counts(text: str) -> str:
 
 def _mission_split(run: Path) -> tuple[str, str]:
     """(infeasible by first failed segment and reason, feasible by binding limit)."""
-    mr = read_table(run / "mission_results.parquet")
-    bad = mr[~mr["feasible"]].groupby(["first_failed_segment", "reason"]).size()
-    fails = ", ".join(f"{s} ({r}) {n}" for (s, r), n in
-                      sorted(bad.items(), key=lambda kv: (-kv[1], kv[0])))
-    binding = mr.loc[mr["feasible"], "binding_limit"].value_counts()
-    bound = ", ".join(f"{k} {n}" for k, n in sorted(binding.items(),
-                                                      key=lambda kv: (-kv[1], kv[0])))
-    return fails or "none", bound or "none"
+    return doc_blocks.mission_split(read_table(run / "mission_results.parquet"))
 
 
 def study_table(result: S.SensitivityResult) -> list[str]:
@@ -258,26 +253,15 @@ def blocks(tornado: Path | None = None) -> dict[str, str]:
 
 
 def block(name: str, text: str) -> str:
-    begin, end = markers(name)
-    return f"{begin}\n{text}\n{end}"
+    return doc_blocks.block(name, SCRIPT, text)
 
 
 def current_block(name: str, path: Path) -> str | None:
-    doc = path.read_text(encoding="utf-8")
-    begin, end = markers(name)
-    if begin not in doc or end not in doc:
-        return None
-    return doc[doc.index(begin): doc.index(end) + len(end)]
+    return doc_blocks.current_block(name, SCRIPT, path)
 
 
 def write(texts: dict[str, str]) -> None:
-    for name, path in (STUDY, EDITS):
-        old = current_block(name, path)
-        if old is None:
-            raise SystemExit(f"{path}: no {name} block to replace")
-        doc = path.read_text(encoding="utf-8")
-        path.write_text(doc.replace(old, block(name, texts[name])), encoding="utf-8")
-        print(f"updated {path.relative_to(ROOT)}")
+    doc_blocks.write_blocks(SCRIPT, {name: (path, texts[name]) for name, path in (STUDY, EDITS)})
 
 
 def main() -> None:

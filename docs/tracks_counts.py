@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import tempfile
 from pathlib import Path
 from typing import Any
@@ -24,15 +25,18 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from uamsim.dilation import dilate
-from uamsim.io import read_table
-from uamsim.performance import evaluate
-from uamsim.performance.solver.powertrain import powertrain
-from uamsim.pipeline import run_pipeline
-from uamsim.scenario import Tracks, load_scenario
-from uamsim.tracks import import_tracks
-from uamsim.units import FT
-from uamsim.vehicles import load_vehicle
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import doc_blocks  # noqa: E402
+
+from uamsim.dilation import dilate  # noqa: E402
+from uamsim.io import read_table  # noqa: E402
+from uamsim.performance import evaluate  # noqa: E402
+from uamsim.performance.solver.powertrain import powertrain  # noqa: E402
+from uamsim.pipeline import run_pipeline  # noqa: E402
+from uamsim.scenario import Tracks, load_scenario  # noqa: E402
+from uamsim.tracks import import_tracks  # noqa: E402
+from uamsim.units import FT  # noqa: E402
+from uamsim.vehicles import load_vehicle  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 PAGE = ROOT / "docs" / "tracks.md"
@@ -45,9 +49,7 @@ BLOCKS = ("tracks-rega", "tracks-tutorial", "tracks-profile-mode")
 KWH = 3.6e6
 
 
-def markers(name: str) -> tuple[str, str]:
-    return (f"<!-- {name}:begin (python docs/tracks_counts.py --write) -->",
-            f"<!-- {name}:end -->")
+SCRIPT = "tracks_counts.py"
 
 
 def _run(sc: Any, stages: list[str]) -> dict[str, Any]:
@@ -215,27 +217,15 @@ def blocks() -> dict[str, str]:
 
 
 def block(name: str, text: str) -> str:
-    begin, end = markers(name)
-    return f"{begin}\n{text}\n{end}"
+    return doc_blocks.block(name, SCRIPT, text)
 
 
 def current_block(name: str, path: Path = PAGE) -> str | None:
-    doc = path.read_text(encoding="utf-8")
-    begin, end = markers(name)
-    if begin not in doc or end not in doc:
-        return None
-    return doc[doc.index(begin): doc.index(end) + len(end)]
+    return doc_blocks.current_block(name, SCRIPT, path)
 
 
 def write(texts: dict[str, str]) -> None:
-    doc = PAGE.read_text(encoding="utf-8")
-    for name in BLOCKS:
-        old = current_block(name)
-        if old is None:
-            raise SystemExit(f"{PAGE}: no {name} block to replace")
-        doc = doc.replace(old, block(name, texts[name]))
-    PAGE.write_text(doc, encoding="utf-8")
-    print(f"updated {PAGE.relative_to(ROOT)}")
+    doc_blocks.write_blocks(SCRIPT, {name: (PAGE, texts[name]) for name in BLOCKS})
 
 
 def main() -> None:
