@@ -107,3 +107,21 @@ def test_observed_mode_needs_observed_altitudes():
     with pytest.raises(InputError, match="tracks import"):
         dilate(tr.drop(columns="altitude"), fl, "uber_elevate", V_STALL, seed=1,
                mode="observed")
+
+
+def test_the_evaluation_takes_the_air_at_the_observed_altitude():
+    # the pad is at 400 m MSL (the first sample): every segment's datum is 400 m, so the
+    # altitude above sea level in the evaluation is the observed altitude itself (400 ... 390 m)
+    tr, fl = tables()
+    result = dilate(tr, fl, "uber_elevate", V_STALL, seed=1, mode="observed")
+    np.testing.assert_allclose(result.segments["elevation"], 400.0)
+    np.testing.assert_allclose(result.waypoints3d["z"] + result.waypoints3d["elevation"], H)
+    ts = evaluate(result.segments, load_vehicle("lift_cruise_cora")).timeseries
+    np.testing.assert_allclose(ts["altitude_msl"], ts["altitude"] + 400.0)
+    # the hover climb's first point: 400 m MSL, ISA density 1.225 (1 - 2.2558e-5 x 400)^4.2559
+    # = 1.1798 kg/m^3, 3.7 % below sea level's: the hover power rises by about half of that
+    first = ts[ts["seq"] == 0].iloc[0]
+    assert first["altitude_msl"] == pytest.approx(400.0)
+    sea = result.segments.drop(columns="elevation")
+    p_sea = evaluate(sea, load_vehicle("lift_cruise_cora")).timeseries.iloc[0]["power"]
+    assert 1.01 < first["power"] / p_sea < 1.03

@@ -104,7 +104,8 @@ PAD_OPERATIONS = pa.schema([
 
 #: Extra column of segments (and waypoints3d) when the flights carry elevations: the datum of
 #: the segment's altitudes (alt_start, alt_end, z are heights above it), m MSL - the origin's
-#: for the departure segments and the cruise, the destination's for the arrival segments.
+#: for the departure segments and the cruise, the destination's for the arrival segments (the
+#: observed-profile dilation: the mission's reference elevation, uamsim.dilation.observed).
 SEGMENT_EXTRAS = pa.schema([("elevation", F64)])
 #: Extra column of the timeseries with segments.elevation: altitude above mean sea level, m
 #: (``altitude`` stays above the segment's datum); the atmosphere is taken there.

@@ -9,7 +9,10 @@ traffic.dt) becomes one segment.
   as 0 AGL: the departure vertiport's (the first sample's altitude, flights.origin_elevation)
   when the take-off was observed, else the arrival vertiport's (the last sample's) when the
   landing was, else the mission's lowest sample (no ground is known: the aircraft was at
-  least that high). The mission runs from its first to its last sample.
+  least that high). The mission runs from its first to its last sample. The reference is the
+  segments' ``elevation`` (m MSL, schemas.SEGMENT_EXTRAS), so the evaluation takes the
+  atmosphere at the observed altitude itself (ADS-B's barometric altitude is a pressure
+  altitude: on the standard day, the altitude above sea level).
 - Vertical speed: from the altitude, constant over the segment: (alt_end - alt_start) / T.
 - Horizontal speed (no wind: ground speed = airspeed): at each sample the central difference
   of the neighbouring positions (one-sided at the ends), varying linearly in time within a
@@ -173,6 +176,7 @@ def dilate_observed(trajectories: pd.DataFrame, flights: pd.DataFrame,
         "x_start": x[k], "y_start": y[k], "x_end": x[k + 1], "y_end": y[k + 1],
         "flag": np.full(k.size, "", dtype=object), "note": notes,
     })[list(SEGMENTS.names)]
+    segments["elevation"] = elev[m]  # the datum (m MSL): altitude_msl is the observed altitude
     # waypoints: every sample, with the velocity and kind of the segment it starts; a
     # mission's last sample (the arrival) has v = 0 and its last segment's kind
     seg_of = np.full(t.size, -1)
@@ -186,6 +190,7 @@ def dilate_observed(trajectories: pd.DataFrame, flights: pd.DataFrame,
         "vx": sp * np.cos(heading[j]), "vy": sp * np.sin(heading[j]),
         "vz": np.where(has, vs[j], 0.0), "segment": kind[j],
     })[list(WAYPOINTS3D.names)]
+    waypoints["elevation"] = elev[mis]
     noted = pd.Series(notes.astype(str))
     counts = {tag: int(noted.str.contains(f"observed:{tag}", regex=False).sum()) for tag in NOTES}
     summary = {
