@@ -165,3 +165,29 @@ def test_planner_options_have_their_own_tables_and_old_files_still_read():
     with pytest.raises(InputError, match="cell_size is given in .traffic.strategic. and in"):
         scenario_from_dict({"traffic": {"strategic": {"cell_size": 400},
                                         "sipp": {"cell_size": 450}}})
+
+
+def test_missing_package_metadata_is_one_line(tmp_path, monkeypatch):
+    # an install whose entry points are gone (stale metadata): the scenario's name checks
+    # cannot list the algorithms; one line saying to reinstall, exit 2, nothing written
+    monkeypatch.setattr(algorithms, "_entry_points", lambda kind: {})
+    path = tmp_path / "s.toml"
+    path.write_text('[traffic]\navoidance = "mvp"\n')
+    out = tmp_path / "run"
+    assert_one_line_error(invoke("traffic", str(path), "-o", str(out)), str(path),
+                          "entry points are installed", "pip install -e .")
+    assert not out.exists()
+
+
+def test_the_typed_option_tables_are_the_builtin_algorithms():
+    # a plug-in named like another [traffic] field (level, terminal, dt ...) must not be
+    # validated against that field: the typed option tables are exactly the built-ins'
+    from pydantic import BaseModel
+
+    from uamsim.scenario import ALGORITHM_SECTIONS, Traffic
+
+    builtin = {n for kind in ("access", "avoidance", "structure", "planner")
+               for n in algorithms.names(kind)}
+    typed = {n for n, f in Traffic.model_fields.items() if n in builtin
+             and isinstance(f.annotation, type) and issubclass(f.annotation, BaseModel)}
+    assert typed == set(ALGORITHM_SECTIONS)

@@ -273,3 +273,19 @@ def test_the_docstring_states_the_curve_ends():
     assert float(stated.group(1)) == pytest.approx(v1, abs=5e-5)
     assert float(stated.group(2)) == pytest.approx(v0, abs=5e-5)
     assert (v1, v0) == pytest.approx((1.0007, 0.6473), abs=1e-4)  # the hand values above
+
+
+def test_the_reserve_flies_the_days_stall_speed(cora):
+    """ISA + 40 K: the stall speed at 1500 ft (457.2 m) rises by sqrt(T_hot / T_std) at the same
+    pressure, T_std = 288.15 - 0.0065 x 457.2 = 285.18 K, T_hot = 325.18 K: x 1.06781; the
+    reserve flies 1.2 x that day's v_stall (the missions' profile speeds too), not the standard
+    day's, and the evaluation says so."""
+    h = 1500 * FT
+    t_std = 288.15 - 0.0065 * h
+    hot_vs = cora.stall_speed(h) * math.sqrt((t_std + 40.0) / t_std)
+    assert cora.stall_speed(h, 40.0) == pytest.approx(hot_vs, rel=1e-6)
+    seg = paper_mission(0, [(45.0, 100.0)])
+    info = evaluate(seg, cora, temperature_offset=40.0).info
+    assert info["reserve_speed_ms"] == pytest.approx(1.2 * hot_vs, rel=1e-6)
+    assert evaluate(seg, cora).info["reserve_speed_ms"] == pytest.approx(
+        1.2 * cora.stall_speed(h), rel=1e-6)

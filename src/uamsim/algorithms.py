@@ -26,8 +26,9 @@ _runtime: dict[str, dict[str, Any]] = {kind: {} for kind in KINDS}
 _loaded: dict[tuple[str, str], Any] = {}
 
 
-class AlgorithmError(LookupError):
-    """An algorithm that is not installed, or whose entry point does not load."""
+class AlgorithmError(ValueError, LookupError):
+    """An algorithm that is not installed, or whose entry point does not load. A ValueError
+    too, so a scenario's validators (pydantic) report it as the field's one-line error."""
 
 
 def group(kind: str) -> str:

@@ -408,6 +408,9 @@ class LocalOptions(Section):
 _MOVED_PLANNER_OPTIONS = {"cell_size": "sipp", "max_expansions": "sipp", "lookahead": "local"}
 #: kinds of algorithm whose options are a [traffic.NAME] table
 _TRAFFIC_KINDS = ("access", "avoidance", "structure", "planner")
+#: the built-in algorithms' option tables, typed fields of [traffic] (a plug-in's table is
+#: kept in ``Traffic.algorithm_options``; its name never selects another [traffic] field)
+ALGORITHM_SECTIONS = ("mvp", "orca", "strategic", "sipp", "local")
 
 
 class Traffic(Section):

@@ -38,7 +38,7 @@ class ReservePlan:
 
 
 def reserve_plan(vehicle: Vehicle, level_power: LevelPower,
-                 file: object | None = None) -> ReservePlan:
+                 file: object | None = None, temperature_offset: float = 0.0) -> ReservePlan:
     """The reserve's speed, power and drain rate for a vehicle.
 
     A fixed ``reserve.speed`` must be one the vehicle can fly level: for a winged vehicle not
@@ -46,12 +46,13 @@ def reserve_plan(vehicle: Vehicle, level_power: LevelPower,
     and at a power the pack can deliver at its floor; InputError naming ``file`` (default: the
     vehicle's name) otherwise. A reserve no speed of the search can fly is refused the same
     way: with it every mission would fail ``reserve``. Without a time reserve nothing is
-    checked (the plan is not used).
+    checked (the plan is not used). ``temperature_offset``: the day (ISA + dT, K) whose stall
+    speed bounds the speeds; ``level_power`` must fly the same day.
     """
     res = vehicle.reserve
     h = res.altitude
     where = file if file is not None else vehicle.name
-    v_stall = vehicle.stall_speed(h)
+    v_stall = vehicle.stall_speed(h, temperature_offset)
     if res.speed == BEST_ENDURANCE:
         lo = res.min_speed_ratio * v_stall if v_stall is not None else 5.0
         speeds = np.arange(lo, max(lo, 60.0) + 1e-9, 1.0) if v_stall is None else \

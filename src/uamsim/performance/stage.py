@@ -32,7 +32,7 @@ def vehicle_file_of(sc: Scenario) -> VehicleFile:
     if sc.vehicle.overrides:  # a motor that cannot be sized may be the overrides' doing
         where = f"{sc.source or '<scenario>'}: vehicle.overrides applied to {sc.vehicle.file}"
     powertrain(vf.vehicle, file=where)
-    check_vehicle(vf.vehicle, where)  # its reserve can be flown
+    check_vehicle(vf.vehicle, where, sc.weather.temperature_offset)  # its reserve, that day
     return vf
 
 

@@ -16,7 +16,7 @@ from pydantic import BaseModel, ValidationError
 
 from uamsim import algorithms
 from uamsim.errors import InputError
-from uamsim.scenario import Scenario, validation_error
+from uamsim.scenario import ALGORITHM_SECTIONS, Scenario, validation_error
 from uamsim.traffic.interfaces import (
     AccessControl,
     AirspaceStructure,
@@ -62,8 +62,7 @@ def options(kind: str, name: str, sc: Scenario) -> BaseModel:
     """The validated options of algorithm ``name`` (InputError naming the scenario field)."""
     cls = get(kind, name)
     model: type[BaseModel] = getattr(cls, "Options", None) or _missing(kind, name)
-    section = type(sc.traffic).model_fields.get(name)
-    if section is not None:
+    if name in ALGORITHM_SECTIONS:
         value = getattr(sc.traffic, name)
         if isinstance(value, model):
             return value

@@ -147,7 +147,8 @@ class _Model:
         self.vehicle = vehicle
         self.temperature_offset = temperature_offset  # ISA + dT of the day flown (K)
         self.pt: Powertrain = powertrain(vehicle)
-        self.reserve: ReservePlan = reserve_plan(vehicle, self.level_power, file)
+        self.reserve: ReservePlan = reserve_plan(vehicle, self.level_power, file,
+                                                 temperature_offset)
 
     def electric(self, lift_thrust: np.ndarray, lift_v_perp: np.ndarray,
                  lift_v_par: np.ndarray, fwd_thrust: np.ndarray, fwd_speed: np.ndarray,
@@ -192,10 +193,11 @@ class _Model:
                              tr.fwd_speed, rho)["power"]
 
 
-def check_vehicle(vehicle: Vehicle, file: object) -> None:
+def check_vehicle(vehicle: Vehicle, file: object, temperature_offset: float = 0.0) -> None:
     """What flying needs of a vehicle beyond its file's validation (the reserve plan can be
-    flown): InputError naming ``file``, before any mission is flown."""
-    _Model(vehicle, file=file)
+    flown on the day, ISA + ``temperature_offset``): InputError naming ``file``, before any
+    mission is flown."""
+    _Model(vehicle, temperature_offset, file=file)
 
 
 def evaluate(segments: pd.DataFrame, vehicle: Vehicle, config: EvaluationConfig | None = None,
