@@ -248,7 +248,9 @@ def resolve_input(inp: Input, vf: VehicleFile) -> Applied | str:
 class Missions:
     """Where a variant's missions come from: segments.parquet, or - when the variant's stall
     speed differs from the one the run was dilated with - the run's flights and trajectories
-    dilated again at that stall speed (cached per stall speed)."""
+    dilated again at that stall speed (cached per stall speed), on the run's day, in its wind
+    and with the envelope the traffic flew (the baseline vehicle's: the traffic is not flown
+    again per variant, so a variant's turns keep the baseline's timing)."""
 
     def __init__(self, sc: Scenario, run_dir: Path, segments: pd.DataFrame,
                  fixed: bool) -> None:
