@@ -92,6 +92,46 @@ def table_digest(df: pd.DataFrame) -> str:
     return h.hexdigest()
 
 
+def table_fingerprint(df: pd.DataFrame) -> dict[str, object]:
+    """A table's content, robust to the last bits of floating-point results that depend on the
+    CPU (NumPy's SIMD sin/cos/exp differ by an ulp between AVX2 and AVX-512): the row count,
+    each non-float column's SHA-256 (exact), and each float column's sum, sum of |x|, minimum,
+    maximum and NaN count (compare with :func:`same_fingerprint`)."""
+    import hashlib
+
+    import numpy as np
+
+    out: dict[str, object] = {"rows": len(df)}
+    for c in df.columns:
+        a = df[c].to_numpy()
+        if a.dtype.kind == "f":
+            x = a.astype(float)
+            ok = x[np.isfinite(x)]
+            out[c] = [float(ok.sum()), float(np.abs(ok).sum()),
+                      float(ok.min()) if ok.size else 0.0, float(ok.max()) if ok.size else 0.0,
+                      int((~np.isfinite(x)).sum())]
+        else:
+            text = "\0".join(map(str, df[c].astype(str).tolist()))
+            out[c] = hashlib.sha256(text.encode()).hexdigest()
+    return out
+
+
+def same_fingerprint(got: dict[str, object], want: dict[str, object], rel: float = 1e-9) -> None:
+    """Assert two :func:`table_fingerprint` s agree: exact columns exactly, float statistics
+    within ``rel`` (relative; 1e-9 of the column's sum of |x| as the absolute floor)."""
+    import pytest
+
+    assert got.keys() == want.keys()
+    for c, w in want.items():
+        g = got[c]
+        if isinstance(w, list):
+            assert isinstance(g, list) and g[4] == w[4], c
+            scale = max(abs(w[1]), 1.0)
+            assert g[:4] == pytest.approx(w[:4], rel=rel, abs=rel * scale), c
+        else:
+            assert g == w, c
+
+
 def invoke(*args: str):  # noqa: ANN201
     """Run the CLI in-process (typer's CliRunner; stderr apart from stdout)."""
     from typer.testing import CliRunner

@@ -6,8 +6,11 @@ the vertiports and the catalog, gave the same when issue 13 was merged)."""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import pytest
-from helpers import table_digest
+from helpers import same_fingerprint, table_digest, table_fingerprint
 
 from uamsim.io import read_table
 from uamsim.pipeline import run_pipeline
@@ -42,13 +45,14 @@ TRAFFIC = {
                            "f48bcda7ffec3733cd47fc1f5f16ba8276648831f79f5039ee315fef12994830",
                            "6a3b96c713cdeb4aeac2ea577b18ae1433b6475629ea3e18396b28f0539e5d43"),
 }
-#: the paper run through the evaluation (packaged scenario, defaults), main's code
-PIPELINE = {
-    "segments": "336b665ba4112d65c989b8a2a514d615ea63f50f403f1317c823f053a0014f0a",
-    "mission_results": "567219f67b3d05ea57523308641eef175673249bde7bbd62abc63a7dd41a135c",
-    "segment_results": "01ea81a3a56f9976e17676252da4feddeee947ebe2c3f0ff6909b728bb5f1446",
-    "timeseries": "aa183206bf36f3a0d1e89acb8c94007bf14920ea9e9c6f555f8456cec08b0067",
-}
+#: the paper run through the evaluation (packaged scenario, defaults): the fingerprints
+#: (helpers.table_fingerprint) of main's tables, taken when this code still gave main's
+#: digests bit for bit (segments 336b665b..., mission_results 567219f6..., segment_results
+#: 01ea81a3..., timeseries aa183206...): float columns compared within 1e-9, since the
+#: dilation's and the evaluation's sin/cos/exp differ in their last bits between CPUs
+#: (NumPy's AVX2 and AVX-512 paths); the traffic digests above are of IEEE-exact arithmetic
+#: (sums, products, sqrt), identical on both
+PIPELINE = Path(__file__).parent / "data" / "paper_run_fingerprint.json"
 
 
 def configured(name: str) -> tuple[Scenario, str]:
@@ -81,5 +85,7 @@ def test_traffic_tables_are_mains(name):
 
 def test_paper_run_tables_are_mains(tmp_path):
     run_pipeline(load_scenario("paper"), tmp_path, ["traffic", "dilation", "evaluation"])
-    for table, digest in PIPELINE.items():
-        assert table_digest(read_table(tmp_path / f"{table}.parquet")) == digest, table
+    want = json.loads(PIPELINE.read_text())
+    for table, fingerprint in want.items():
+        same_fingerprint(table_fingerprint(read_table(tmp_path / f"{table}.parquet")),
+                         fingerprint)

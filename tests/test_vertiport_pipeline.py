@@ -5,6 +5,7 @@ the report's vertiport panel, the packaged city example, and the paper run uncha
 from __future__ import annotations
 
 import hashlib
+import json
 import tomllib
 from pathlib import Path
 
@@ -12,6 +13,7 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
+from helpers import same_fingerprint, table_fingerprint
 from vertiport_helpers import departures, hand_scenario
 
 from uamsim.compare import compare, parse_vary
@@ -139,10 +141,12 @@ def test_city_example_capacity_study_in_one_command(tmp_path):
 # evaluation that moves the paper run must regenerate them with this file's digest())
 PAPER = {
     "flights": "0dd608966e27b5ac", "trajectories": "69c3021c482e476c",
-    "los_events": "eff3f0483892c2fe", "segments": "cd90309059ac4a46",
-    "waypoints3d": "7e90189c7e81c4ab", "timeseries": "c4dd0d9efff47bb5",
-    "segment_results": "68656d3102f05758", "mission_results": "673356fbc552942a",
+    "los_events": "eff3f0483892c2fe",
 }
+#: the later stages' tables of the same run (before the vertiports: its digests were segments
+#: cd90309059ac4a46, waypoints3d 7e90189c7e81c4ab, timeseries c4dd0d9efff47bb5,
+#: segment_results 68656d3102f05758, mission_results 673356fbc552942a), as fingerprints
+PAPER_FINGERPRINT = Path(__file__).parent / "data" / "paper_run_fingerprint.json"
 
 
 def digest(path: Path) -> str:
@@ -163,7 +167,13 @@ def digest(path: Path) -> str:
 
 def test_paper_scenario_tables_unchanged(tmp_path):
     run_pipeline(load_scenario("paper"), tmp_path, ["traffic", "dilation", "evaluation"])
+    # the traffic's tables bit for bit (IEEE-exact arithmetic); the later stages' (whose
+    # sin/cos/exp differ in their last bits between CPUs) by fingerprint, within 1e-9
     assert {name: digest(tmp_path / f"{name}.parquet") for name in PAPER} == PAPER
+    want = json.loads(PAPER_FINGERPRINT.read_text())
+    for name in ("segments", "waypoints3d", "timeseries", "segment_results", "mission_results"):
+        same_fingerprint(table_fingerprint(read_table(tmp_path / f"{name}.parquet")),
+                         want[name])
     for name in ("vertiports", "vertiport_queues", "pad_operations"):
         assert not (tmp_path / f"{name}.parquet").exists()
     scenario = tomllib.loads((tmp_path / "scenario.toml").read_text())
