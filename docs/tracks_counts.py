@@ -64,13 +64,26 @@ def _run(sc: Any, stages: list[str]) -> dict[str, Any]:
 
 
 def worst_window_rms(ts: pd.DataFrame, column: str, window: float) -> float:
-    """The largest RMS of ``column`` over any ``window`` seconds of the mission (the
-    timeseries on a 0.5 s grid, linear between its points)."""
-    ts = ts.sort_values("t").drop_duplicates("t")
-    grid = np.arange(ts["t"].iloc[0], ts["t"].iloc[-1], 0.5)
-    sq = np.interp(grid, ts["t"], ts[column]) ** 2
-    n = int(round(window / 0.5))
-    return float(np.sqrt(np.convolve(sq, np.ones(n) / n, mode="valid").max()))
+    """The largest RMS of ``column`` over any ``window`` seconds of the mission, the way the
+    evaluation takes a segment's RMS: the square of the column linear in time between the
+    timeseries points (a trapezoid), integrated exactly; windows start every 0.1 s and at
+    every point."""
+    ts = ts.sort_values("t", kind="stable")  # ties (segment ends) keep the table's order
+    t = ts["t"].to_numpy(float)
+    sq = ts[column].to_numpy(float) ** 2
+    dt = np.diff(t)
+    cum = np.r_[0.0, np.cumsum(0.5 * (sq[1:] + sq[:-1]) * dt)]
+
+    def integral(x: np.ndarray) -> np.ndarray:  # of the square from t[0] to x
+        i = np.clip(np.searchsorted(t, x, side="right") - 1, 0, t.size - 2)
+        h = x - t[i]
+        slope = np.where(dt[i] > 0, (sq[i + 1] - sq[i]) / np.where(dt[i] > 0, dt[i], 1.0), 0.0)
+        return cum[i] + sq[i] * h + 0.5 * slope * h**2
+
+    starts = np.unique(np.r_[np.arange(t[0], t[-1] - window + 1e-9, 0.1), t])
+    starts = starts[starts + window <= t[-1] + 1e-9]
+    mean_sq = (integral(starts + window) - integral(starts)) / window
+    return float(np.sqrt(mean_sq.max()))
 
 
 def rega() -> dict[str, Any]:

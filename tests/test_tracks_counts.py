@@ -43,6 +43,20 @@ def test_worst_window_rms_by_hand(tracks_counts):
 
     t = [0.0, 10.0, 10.0 + 1e-9, 15.0, 15.0 + 1e-9, 40.0]
     ts = pd.DataFrame({"t": t, "i": [0.0, 0.0, 10.0, 10.0, 0.0, 0.0]})
-    assert tracks_counts.worst_window_rms(ts, "i", 5.0) == pytest.approx(10.0, rel=0.05)
-    assert tracks_counts.worst_window_rms(ts, "i", 10.0) == pytest.approx(50**0.5, rel=0.05)
-    assert tracks_counts.worst_window_rms(ts, "i", 20.0) == pytest.approx(5.0, rel=0.05)
+    assert tracks_counts.worst_window_rms(ts, "i", 5.0) == pytest.approx(10.0, rel=1e-6)
+    assert tracks_counts.worst_window_rms(ts, "i", 10.0) == pytest.approx(50**0.5, rel=1e-6)
+    assert tracks_counts.worst_window_rms(ts, "i", 20.0) == pytest.approx(5.0, rel=1e-6)
+    # as the evaluation integrates it, the square is linear between points: a ramp of the
+    # current from 0 to 10 A over 10 s has a mean square (0 + 100) / 2 = 50 A^2 over the ramp
+    ramp = pd.DataFrame({"t": [0.0, 10.0, 20.0], "i": [0.0, 10.0, 10.0]})
+    assert tracks_counts.worst_window_rms(ramp, "i", 10.0) == pytest.approx(10.0)
+    assert tracks_counts.worst_window_rms(ramp, "i", 20.0) == pytest.approx((150 / 2) ** 0.5)
+
+
+def test_the_worst_window_holds_the_binding_segment(tracks_counts):
+    # the Cora's binding segment is one 5 s window: the worst 5 s RMS is at least its RMS,
+    # 1 - binding margin, in units of the rating
+    r = tracks_counts.rega()
+    mr = r["lift_cruise_cora"]["mission_results"].iloc[0]
+    assert mr["binding_limit"] == "forward_motor_continuous"
+    assert r["windows"][5.0] >= (1 - mr["binding_margin"]) * (1 - 1e-9)
