@@ -86,3 +86,5 @@ validation:
     absolute_links: info
     unrecognized_links: warn
     anchors: warn
+exclude_docs: |
+  *.py

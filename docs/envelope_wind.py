@@ -4,6 +4,8 @@ paper scenario:
 - ``envelope-paper``: ``uamsim compare paper --vary traffic.envelope=none,vehicle`` (its
   seed), and per envelope the missions of both readings of the paper's mission (Table 4's
   ``uber_elevate``, the authors' ``sarkar2021_code``) by first failure and binding limit;
+- ``envelope-cora``: the Cora's envelope at the paper's cruise altitude (uamsim.vehicles.envelope
+  .derive) against the paper's UTM speed cap;
 - ``envelope-wind``: ``uamsim compare paper --vary traffic.envelope=none,vehicle --vary
   weather.wind.speed=0,10 --vary weather.wind.direction=270 --seeds 5``, the first failures
   over the five seeds' missions, the maneuvers and the energies by segment.
@@ -17,6 +19,7 @@ number of these blocks is typed by hand.
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -31,10 +34,13 @@ from uamsim.compare import parse_vary  # noqa: E402
 from uamsim.io import read_table  # noqa: E402
 from uamsim.pipeline import run_pipeline  # noqa: E402
 from uamsim.scenario import load_scenario  # noqa: E402
+from uamsim.units import FT  # noqa: E402
+from uamsim.vehicles import load_vehicle  # noqa: E402
+from uamsim.vehicles.envelope import derive  # noqa: E402
 
 SCRIPT = "envelope_wind.py"
 PAGE = ROOT / "docs" / "envelope_wind.md"
-PAPER, WIND = "envelope-paper", "envelope-wind"
+PAPER, WIND, CORA = "envelope-paper", "envelope-wind", "envelope-cora"
 STAGES = ["traffic", "dilation", "evaluation"]
 PROFILES = (("uber_elevate", "Table 4"), ("sarkar2021_code", "authors'"))
 PAPER_METRICS = ("los_per_flight_hour", "nmac_per_flight_hour", "throughput_per_min",
@@ -137,8 +143,35 @@ def wind_block(seeds: int = WIND_SEEDS) -> str:
     return "\n".join(lines)
 
 
-def blocks(names: Sequence[str] = (PAPER, WIND)) -> dict[str, str]:
-    makers = {PAPER: paper_block, WIND: wind_block}
+def cora_block() -> str:
+    """The Cora's envelope limits at the paper's cruise altitude, and the UTM's speed cap."""
+    sc = load_scenario("paper")
+    cfg = sc.vehicle.envelope
+    env = derive(load_vehicle(sc.vehicle.file), cfg, [cfg.altitude])
+    vs, v_min, v_max = (float(a[0]) for a in (env.stall_speed, env.v_min, env.v_max))
+    stall_bank = math.degrees(math.acos((vs / v_min) ** 2))  # n = (V / v_stall)^2 at C_L,max
+    lower = cfg.stall_margin - 0.02
+    return (
+        f"For the Cora at {cfg.altitude / FT:.0f} ft (ISA): v_stall = {vs:.2f} m/s, so the "
+        f"slowest airspeed is **{v_min:.2f} m/s** ({cfg.stall_margin:g} v_stall), the top "
+        f"speed {v_max:.1f} m/s; at {v_min:.2f} m/s it accelerates at up to "
+        f"{float(env.acceleration(v_min)):.2f} m/s^2, decelerates at up to "
+        f"{float(env.deceleration(v_min)):.2f} m/s^2 and turns at up to "
+        f"{math.degrees(float(env.turn_rate(v_min))):.1f} deg/s "
+        f"({math.degrees(float(env.bank(v_min))):.0f} deg bank; the wing would stall at "
+        f"{stall_bank:.0f} deg). The paper's UTM flies at most `v_max` = "
+        f"{sc.traffic.v_max:.1f} m/s: "
+        + ("**below the Cora's slowest airspeed**" if sc.traffic.v_max < v_min else
+           "above the Cora's slowest airspeed")
+        + f". Under the envelope the traffic's speed cap yields to the aircraft: every Cora "
+        f"flies at least {v_min:.2f} m/s, and with the cap below that it resolves conflicts by "
+        f"turning only (the figure depends strongly on the margin: {lower:g} v_stall would "
+        f"leave it {sc.traffic.v_max - lower * vs:.1f} m/s of speed authority; "
+        "`vehicle.envelope.stall_margin` sets it).")
+
+
+def blocks(names: Sequence[str] = (PAPER, WIND, CORA)) -> dict[str, str]:
+    makers = {PAPER: paper_block, WIND: wind_block, CORA: cora_block}
     return {n: makers[n]() for n in names}
 
 

@@ -49,3 +49,8 @@ def test_wind_comparison_is_the_paper_run(script):
     # a headwind costs more than a tailwind saves: energy per km rises with the wind
     per_km = [float(c) for c in md_rows(text, "mission energy per km")[0][1:]]
     assert per_km[1] > per_km[0] and per_km[3] > per_km[2]
+
+
+def test_the_coras_envelope_is_the_models(script):
+    # the sentence's figures are derive()'s (tests/test_envelope.py checks derive by hand)
+    check_block(script, script.CORA, script.cora_block())
