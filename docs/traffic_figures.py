@@ -131,11 +131,13 @@ def pair_alone(run: Run, a: int, b: int, t_start: float) -> dict[str, float]:
     own, intr = np.array([0, 1]), np.array([1, 0])
     reversals = np.zeros((REPLAY_STEPS, 2), dtype=bool)
     in_los = 0
+    steps = 0
     for k in range(REPLAY_STEPS):
         to_goal = dest - p
         d = np.hypot(to_goal[:, 0], to_goal[:, 1])
         if (d < float(tr.goal_tolerance)).any():
             break
+        steps = k + 1
         vd = to_goal * (np.minimum(float(tr.v_max), d / dt) / d)[:, None]
         v_new = mvp(p, v, vd, own, intr, float(tr.min_separation), float(tr.sensing_radius),
                     tr.mvp)
@@ -143,9 +145,10 @@ def pair_alone(run: Run, a: int, b: int, t_start: float) -> dict[str, float]:
         reversals[k] = (v_new * v).sum(axis=1) < 0
         p, v = p + v_new * dt, v_new
         in_los += int(np.hypot(*(p[0] - p[1])) < float(tr.min_separation))
-    return {"t0": t0, "steps": k + 1, "rev_a": int(reversals[:, 0].sum()),
-            "rev_b": int(reversals[:, 1].sum()), "los_steps": in_los,
-            "last": int(reversals[-100:].sum())}
+    flown = reversals[:steps]
+    return {"t0": t0, "steps": steps, "rev_a": int(flown[:, 0].sum()),
+            "rev_b": int(flown[:, 1].sum()), "los_steps": in_los,
+            "last": int(flown[-100:].sum())}
 
 
 def chatter_block(done: Runs) -> str:

@@ -12,9 +12,13 @@ import re
 import pytest
 from docs_helpers import check_block, load_doc_script, md_rows
 
-# The original simulator over ten seeds of the paper settings at dt = 10 s (colineRamee/
-# UAM_simulator_scitech2021 run outside this repository; the figures issue 15 quotes):
-# mean length ratio 1.0013, 3.2 LoS episodes per run.
+from uamsim.scenario import EnvelopeConfig
+from uamsim.vehicles import load_vehicle
+from uamsim.vehicles.envelope import derive
+
+# The original simulator over ten seeds of the paper settings at dt = 10 s: a measurement of
+# colineRamee/UAM_simulator_scitech2021 (public) run outside this repository on 2026-12-15,
+# frozen here (mean length ratio 1.0013, 3.2 LoS episodes per run): uamsim must stay near it.
 ORIGINAL_DT10 = (1.0013, 3.2)
 
 
@@ -77,6 +81,9 @@ def test_ten_seed_study(script):
     # 10 s step turns at most 71 deg < 90 deg: no reversal (v_k . v_k-1 < 0) can be flown.
     omega = math.degrees(9.80665 * math.tan(math.radians(30)) / 45.54)
     assert omega * 10 < 90
+    env = derive(load_vehicle("lift_cruise_cora"), EnvelopeConfig())  # ... and the model's
+    assert math.degrees(float(env.turn_rate(float(env.v_min[0])))) == pytest.approx(omega,
+                                                                                    rel=1e-3)
     assert rows[("10 s", "vehicle")][5].startswith("0.0 (") and num(("10 s", "vehicle"), 4) == 0
     # at dt = 1 s the limit is 7 deg a step; the page says no flight reverses there either
     assert num(("1 s", "vehicle"), 4) == 0

@@ -291,7 +291,7 @@ def test_read_only_output_folder_is_one_line(tmp_path):
     ro.mkdir()
     ro.chmod(stat.S_IRUSR | stat.S_IXUSR)
     try:
-        one_line(invoke("traffic", tiny(tmp_path), "-o", ro / "run"), "ro", "ermission denied")
+        one_line(invoke("traffic", tiny(tmp_path), "-o", ro / "run"), str(ro), "ermission denied")
     finally:
         ro.chmod(0o755)
 
@@ -317,7 +317,7 @@ def test_read_only_output_folder_is_one_line_also_as_root(tmp_path, monkeypatch)
     ro = tmp_path / "ro"
     ro.mkdir()
     _deny(monkeypatch, Path, "mkdir", lambda p: ro in p.parents)
-    one_line(invoke("traffic", tiny(tmp_path), "-o", ro / "run"), "ro", "ermission denied")
+    one_line(invoke("traffic", tiny(tmp_path), "-o", ro / "run"), str(ro), "ermission denied")
     assert list(ro.iterdir()) == []
 
 
