@@ -151,6 +151,17 @@ def assert_one_line_error(res, *words: str) -> None:
     assert res.exception is None or isinstance(res.exception, SystemExit)
 
 
+def assert_bad_scenario_file(tmp_path: Path, text: str, *words: str, command: str = "run",
+                             name: str = "bad.toml") -> None:
+    """``text`` as a scenario file through ``uamsim COMMAND FILE -o RUN``: one line on stderr
+    naming the file and holding ``words``, exit 2, and no run directory written."""
+    path = tmp_path / name
+    path.write_text(text)
+    out = tmp_path / "run"
+    assert_one_line_error(invoke(command, str(path), "-o", str(out)), str(path), *words)
+    assert not out.exists()
+
+
 def browser_or_skip():
     """Playwright's sync API, or skip the calling test module (call it at module level) where
     Chromium or Playwright is missing; ``.ci/browser-setup`` installs both."""

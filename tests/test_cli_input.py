@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from helpers import assert_one_line_error, invoke
+from helpers import assert_bad_scenario_file, assert_one_line_error, invoke
 
 PAPER_OK = """
 name = "t"
@@ -118,12 +118,7 @@ WHOLE_FILES = {
 
 @pytest.mark.parametrize("case", sorted(WHOLE_FILES))
 def test_bad_whole_scenario_file(tmp_path, case):
-    text, field, problem = WHOLE_FILES[case]
-    path = tmp_path / "bad.toml"
-    path.write_text(text)
-    out = tmp_path / "run"
-    assert_one_line_error(invoke("traffic", str(path), "-o", str(out)), str(path), field, problem)
-    assert not out.exists()
+    assert_bad_scenario_file(tmp_path, *WHOLE_FILES[case], command="traffic")
 
 
 def test_vertiport_csv_bad_row(tmp_path):

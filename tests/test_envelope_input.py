@@ -4,7 +4,7 @@ field and the problem, exit code 2, nothing written (the stages' checks run befo
 from __future__ import annotations
 
 import pytest
-from helpers import assert_one_line_error, invoke
+from helpers import assert_bad_scenario_file, assert_one_line_error, invoke
 
 CASES = {
     "envelope_mode": ('[traffic]\nenvelope = "aircraft"\n', "traffic.envelope", "'none'"),
@@ -36,12 +36,7 @@ CASES = {
 
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_bad_envelope_or_weather(tmp_path, case):
-    text, field, problem = CASES[case]
-    path = tmp_path / "bad.toml"
-    path.write_text(text)
-    out = tmp_path / "run"
-    assert_one_line_error(invoke("run", str(path), "-o", str(out)), str(path), field, problem)
-    assert not out.exists()
+    assert_bad_scenario_file(tmp_path, *CASES[case])
 
 
 @pytest.mark.parametrize("grid, words", [

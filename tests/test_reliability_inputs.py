@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 import tomli_w
+from helpers import assert_bad_scenario_file
 from reliability_helpers import invoke, one_line
 
 from uamsim.resources import data_dir
@@ -142,12 +143,8 @@ BOUND_CASES = {
 
 @pytest.mark.parametrize("case", sorted(BOUND_CASES))
 def test_sizes_beyond_the_limits_are_one_line_and_write_nothing(tmp_path, case):
-    text, field, problem = BOUND_CASES[case]
-    path = tmp_path / "s.toml"
-    path.write_text(text)
-    out = tmp_path / "run"
-    one_line(invoke("run", path, "-o", out), "s.toml", field, problem)
-    assert not out.exists()  # not even scenario.toml
+    assert_bad_scenario_file(tmp_path, *BOUND_CASES[case], name="s.toml")  # not even
+    # scenario.toml is written
 
 
 def test_the_memory_limit_names_this_machine(tmp_path):
