@@ -165,13 +165,25 @@ class LocalPool:
         return fut.result()
 
     def restart(self) -> None:
+        """A new pool after the old one broke. The old pool's surviving workers are stopped
+        and waited for first: one still running a lost run holds that run directory's lock,
+        and the run's retry would be refused by it (the runs in flight are lost anyway)."""
+        procs = self._workers()
+        for proc in procs:
+            proc.terminate()
         self._ex.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            proc.join(timeout=30)
         self._ex = self._new()
+
+    def _workers(self) -> list[Any]:
+        """The pool's worker processes (the executor's own table: no public accessor)."""
+        return list((getattr(self._ex, "_processes", None) or {}).values())
 
     def close(self, wait: bool = True) -> None:
         """Shut the pool down; without ``wait`` the runs in progress are abandoned."""
         if not wait:
-            for proc in list(getattr(self._ex, "_processes", {}).values()):
+            for proc in self._workers():
                 proc.terminate()
         self._ex.shutdown(wait=wait, cancel_futures=True)
 
