@@ -194,3 +194,34 @@ def test_sweep_cli_end_to_end(tmp_path):
     assert res.exit_code == 0 and "0 done, 0 failed, 2 skipped" in res.output
     res = CliRunner().invoke(app, ["sweep", str(f), "--workers", "0"])
     assert res.exit_code == 2
+
+
+def test_a_run_waits_for_a_dying_worker_of_an_earlier_attempt(tmp_path):
+    """A run folder's lock held by a worker of a killed coordinator (it exits within half a
+    second) or of a broken pool: the run's new attempt waits for it, not fails."""
+    import threading
+    import time
+
+    from uamsim.locks import exclusive
+    from uamsim.sweep.worker import make_task, run_one
+
+    sw = load_sweep(write_sweep(tmp_path, AXES))
+    run = sw.runs[0]
+    rd = tmp_path / "out" / "runs" / run.dir_name
+    rd.mkdir(parents=True)
+    held, release = threading.Event(), threading.Event()
+
+    def old_worker() -> None:
+        with exclusive(rd):
+            held.set()
+            release.wait(10)
+
+    t = threading.Thread(target=old_worker)
+    t.start()
+    held.wait(5)
+    threading.Timer(1.0, release.set).start()
+    t0 = time.monotonic()
+    out = run_one(make_task(run, sw, rd))
+    t.join()
+    assert out["status"] == "done", out.get("error")
+    assert time.monotonic() - t0 >= 0.9  # it waited for the lock (a sanity bound, not a speed)

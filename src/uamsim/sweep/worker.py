@@ -100,10 +100,13 @@ def run_one(task: dict[str, Any]) -> dict[str, Any]:
             run_dir = _temp_run_dir(task["run_hash"])
             tmp = str(run_dir)
         # adopt: SWEEP_DIR/runs/ is the sweep's own, and so is a run folder an interrupted
-        # attempt (or an older uamsim) left there
+        # attempt (or an older uamsim) left there. wait: the coordinator holds the sweep's
+        # lock, so a run folder's lock can only be held by a worker of an earlier attempt
+        # that is ending (a killed coordinator's workers exit within half a second, their
+        # watchdog; a broken pool's are stopped) - wait for it instead of failing the run
         summaries = pipeline.run_pipeline(sc, run_dir, stages=task["stages"],
                                           console=Console(quiet=True), adopt=True,
-                                          catalog=catalog)
+                                          wait=True, catalog=catalog)
         out.update(collect(run_dir, summaries, catalog))
     except Exception as exc:  # a failing run is data, not a crash of the sweep
         out["status"] = "failed"
