@@ -90,6 +90,7 @@ SLOW_TESTS = frozenset({
     "test_reliability_sweep.py::test_base_seed_at_the_top_of_the_range",
     "test_reliability_sweep.py::test_store_held_by_another_program_is_one_line",
     "test_reliability_sweep.py::test_the_progress_line_shows_the_eta_once_runs_finished",
+    "test_sweep_run.py::test_a_run_waits_for_a_dying_worker_of_an_earlier_attempt",
     "test_sweep_run.py::test_summary_frame_and_figures",
     "test_terminal.py::test_a_departure_never_uses_an_occupied_pad",
     "test_terminal.py::test_the_same_scenario_gives_the_same_tables",
